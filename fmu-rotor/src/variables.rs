@@ -65,7 +65,7 @@ pub enum Var {
 }
 
 /// Default internal step limit (s) and averaged-amplifier bandwidth (rad/s).
-pub const DEFAULT_MAX_STEP: f64 = 5e-5;
+pub const DEFAULT_MAX_STEP: f64 = 1e-4;
 pub const DEFAULT_BANDWIDTH: f64 = 2.0 * std::f64::consts::PI * 2000.0;
 
 use Causality as C;

@@ -9,8 +9,10 @@
 //! integrated exactly too: unsaturated, dPsi/dt = w_bw (L I_cc - Psi); saturated, U = +/-Umax.
 //! The coil current cannot reverse: the flux stops at zero.
 
+use super::amplifier::Amplifier;
 use super::integrator::{Hold, Work};
 use super::{Inputs, Plant, State};
+use std::ops::Range;
 
 /// exp(-x) for the small x of a coil over one clock tick (R dt / L ~ 1e-3): the (2, 2) Padé
 /// approximant, relative error below 2e-13 for x < 0.01; the library exp beyond.
@@ -46,66 +48,77 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
 /// records each magnet's mean force over the interval (trapezoidal in the flux between events)
 /// for the mechanical step: with the flux as state a magnet's force at constant flux does not
 /// depend on the gap, so the force must follow the flux the coil had during the interval, at the
-/// position it was held at.
+/// position it was held at. With the rotor held the coils do not interact: the magnets of each
+/// bearing run together through the ticks of their amplifier's clock.
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, t1: f64, hold: Hold, w: &mut Work) {
     let switching = !p.settings.averaged_amplifier;
-    w.mean_magnet_force.fill(0.0);
-    for m in 0..p.magnet_count() {
-        hold_coil(p, m, held(w, hold, m), w);
-        w.magnet_force_now[m] = w.coil[m].force(s.flux[m]);
-    }
-    let mut t = t0;
-    while t < t1 {
-        let mut next = t1;
-        if switching {
-            for (bearing, period) in p.clocks.iter().enumerate() {
-                if let Some(period) = period {
-                    next = next.min((s.ticks[bearing] + 1) as f64 * period);
+    for (bearing, period) in p.clocks.iter().enumerate() {
+        let magnets = p.bearing_magnets(bearing);
+        for m in magnets.clone() {
+            w.coil[m] = HeldCoil::new(p.magnet(m).0, held(w, hold, m));
+        }
+        match (*period, p.magnet(magnets.start).1) {
+            (Some(period), Some(amp)) if switching => advance_clocked(amp, s, inp, bearing, magnets, period, t0, t1, w),
+            _ => {
+                for m in magnets {
+                    advance_continuous(p, s, inp, m, t1 - t0, w);
                 }
             }
         }
-        let next = next.max(t);
-        if next > t {
-            let weight = (next - t) / (t1 - t0);
-            for m in 0..p.magnet_count() {
-                let before = w.magnet_force_now[m];
-                advance_coil(p, s, inp, m, next - t, w);
-                let after = w.coil[m].force(s.flux[m]);
-                w.mean_magnet_force[m] += 0.5 * (before + after) * weight;
-                w.magnet_force_now[m] = after;
-            }
-        }
-        t = next;
-        if switching {
-            tick(p, s, inp, t, hold, w);
-        }
-        if next >= t1 {
-            break;
-        }
     }
 }
 
-/// A coil with the rotor held at one position: what its flux update and its force need.
+/// A coil with the rotor held at one position over a half step: its flux update and force, and
+/// the force impulse accumulated so far.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct HeldCoil {
-    pub inductance: f64,
+    inductance: f64,
     /// R / L (1/s).
-    pub rate: f64,
+    rate: f64,
     /// F = k Psi^2: with I = Psi / L, F = C (Psi / (L (S0 - y)))^2.
-    pub force_coefficient: f64,
+    force_coefficient: f64,
+    /// The flux update over one whole clock tick.
+    whole_tick: FluxUpdate,
+    /// The force at the latest event (N) and its integral since the half step began (N s).
+    force: f64,
+    impulse: f64,
 }
 
 impl HeldCoil {
-    pub fn force(&self, flux: f64) -> f64 {
+    fn new(magnet: &super::magnet::Magnet, y: f64) -> HeldCoil {
+        let inductance = magnet.inductance(y);
+        HeldCoil {
+            inductance,
+            rate: magnet.resistance / inductance,
+            force_coefficient: magnet.force(1.0 / inductance, y),
+            ..Default::default()
+        }
+    }
+
+    fn force(&self, flux: f64) -> f64 {
         self.force_coefficient * flux * flux
+    }
+
+    /// The exact flux update over dt under a held voltage.
+    fn update(&self, dt: f64) -> FluxUpdate {
+        let decay = decay(self.rate * dt);
+        FluxUpdate { decay, gain: (1.0 - decay) / self.rate }
     }
 }
 
-fn hold_coil(p: &Plant, m: usize, y: f64, w: &mut Work) {
-    let (magnet, _, _) = p.magnet(m);
-    let inductance = magnet.inductance(y);
-    let unit = magnet.force(1.0 / inductance, y);
-    w.coil[m] = HeldCoil { inductance, rate: magnet.resistance / inductance, force_coefficient: unit };
+/// Psi(t + dt) = d Psi(t) + g U for dPsi/dt = U - (R / L) Psi with U held: d = exp(-R dt / L),
+/// g = (1 - d) L / R.
+#[derive(Clone, Copy, Debug, Default)]
+struct FluxUpdate {
+    decay: f64,
+    gain: f64,
+}
+
+impl FluxUpdate {
+    /// The flux after the update under the voltage u; the current cannot reverse.
+    fn apply(&self, flux: f64, u: f64) -> f64 {
+        (flux * self.decay + u * self.gain).max(0.0)
+    }
 }
 
 /// The displacement towards magnet m that the coils see.
@@ -116,49 +129,81 @@ fn held(w: &Work, hold: Hold, m: usize) -> f64 {
     }
 }
 
-/// Magnet m's flux over dt for the voltage of its amplifier, the rotor held as in `w.coil[m]`.
-fn advance_coil(p: &Plant, s: &mut State, inp: &Inputs, m: usize, dt: f64, w: &mut Work) {
-    let (_, amp, _) = p.magnet(m);
-    let coil = w.coil[m];
-    let averaged = p.settings.averaged_amplifier || amp.is_none();
-    let command = inp.current_command[m];
-    let bandwidth = p.settings.amplifier_bandwidth;
-    let u = amplifier_voltage(p, s, inp, m, coil.inductance);
-    let limit = amp.map_or(f64::INFINITY, |a| a.u_max);
-    if averaged && u.abs() < limit {
-        // Unsaturated current loop: Psi relaxes to L I_cc at the loop's bandwidth.
-        let target = coil.inductance * command.max(0.0);
-        s.flux[m] = target + (s.flux[m] - target) * decay(bandwidth * dt);
-    } else {
-        let d = decay(coil.rate * dt);
-        s.flux[m] = (s.flux[m] * d + u / coil.rate * (1.0 - d)).max(0.0);
+/// The magnets of one bearing through the ticks of their amplifier's clock (period `period`)
+/// from t0 to t1: each level's voltage holds between ticks; at each tick the switching law acts
+/// on the current then. The flux update over a whole tick is computed once per half step. Times
+/// within 1e-6 periods count as equal (the master's time, a sum of step sizes, drifts from the
+/// clock's grid by round-off): a tick that close to t1 falls on t1, with no sliver after it.
+#[allow(clippy::too_many_arguments)]
+fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize, magnets: Range<usize>, period: f64, t0: f64, t1: f64, w: &mut Work) {
+    let coils = &mut w.coil[magnets.clone()];
+    let flux = &mut s.flux[magnets.clone()];
+    let level = &mut s.level[magnets.clone()];
+    let voltage = &mut w.voltage[magnets.clone()];
+    for (c, &psi) in coils.iter_mut().zip(flux.iter()) {
+        c.whole_tick = c.update(period);
+        c.force = c.force(psi);
     }
-    w.voltage[m] = u;
+    let snap = 1e-6 * period;
+    let mut ticks = s.ticks[bearing];
+    let mut t = t0;
+    loop {
+        let due = (ticks + 1) as f64 * period;
+        let next = if (due - t1).abs() <= snap { t1 } else { t1.min(due) }.max(t);
+        if next > t {
+            let dt = next - t;
+            let whole = (dt - period).abs() <= snap;
+            for (((c, psi), l), u) in coils.iter_mut().zip(flux.iter_mut()).zip(level.iter()).zip(voltage.iter_mut()) {
+                let update = if whole { c.whole_tick } else { c.update(dt) };
+                *u = amp.voltage(*l);
+                *psi = update.apply(*psi, *u);
+                let after = c.force(*psi);
+                c.impulse += 0.5 * (c.force + after) * dt;
+                c.force = after;
+            }
+        }
+        t = next;
+        if t >= due - snap {
+            ticks += 1;
+            for (i, m) in magnets.clone().enumerate() {
+                let command = delayed_command(&mut s.delayed[m], inp.current_command[m], ticks);
+                let e = amp.error(flux[i] / coils[i].inductance, command);
+                level[i] = amp.switch(level[i], e, s.last_error[m]);
+                s.last_error[m] = e;
+            }
+        }
+        if next >= t1 {
+            break;
+        }
+    }
+    s.ticks[bearing] = ticks;
+    for (c, mean) in coils.iter_mut().zip(&mut w.mean_magnet_force[magnets]) {
+        *mean = std::mem::take(&mut c.impulse) / (t1 - t0);
+    }
 }
 
-/// Clock ticks due at time t: the switching law of every magnet of each ticking bearing.
-fn tick(p: &Plant, s: &mut State, inp: &Inputs, t: f64, hold: Hold, w: &Work) {
-    for (bearing, period) in p.clocks.iter().enumerate() {
-        let Some(period) = period else { continue };
-        let due = (s.ticks[bearing] + 1) as f64 * period;
-        if t < due - 1e-9 * period {
-            continue;
-        }
-        s.ticks[bearing] += 1;
-        for m in p.bearing_magnets(bearing) {
-            let (magnet, Some(amp), _) = p.magnet(m) else { continue };
-            let y = held(w, hold, m);
-            let command = delayed_command(s, m, inp.current_command[m], s.ticks[bearing]);
-            let e = amp.error(magnet.current(s.flux[m], y), command);
-            s.level[m] = amp.switch(s.level[m], e, s.last_error[m]);
-            s.last_error[m] = e;
-        }
-    }
+/// Magnet m over dt with the averaged amplifier (or an ideal current source without one): the
+/// unsaturated current loop relaxes the flux to L I_cc at the loop's bandwidth; a saturated one
+/// applies +/-Umax. The mean force is trapezoidal.
+fn advance_continuous(p: &Plant, s: &mut State, inp: &Inputs, m: usize, dt: f64, w: &mut Work) {
+    let c = w.coil[m];
+    let amp = p.magnet(m).1;
+    let command = inp.current_command[m];
+    let before = c.force(s.flux[m]);
+    let u = amplifier_voltage(p, s, inp, m, c.inductance);
+    let limit = amp.map_or(f64::INFINITY, |a| a.u_max);
+    s.flux[m] = if u.abs() < limit {
+        let target = c.inductance * command.max(0.0);
+        target + (s.flux[m] - target) * decay(p.settings.amplifier_bandwidth * dt)
+    } else {
+        c.update(dt).apply(s.flux[m], u)
+    };
+    w.voltage[m] = u;
+    w.mean_magnet_force[m] = 0.5 * (before + c.force(s.flux[m]));
 }
 
 /// The command `delay_ticks` clock ticks ago (the ring buffer holds the last commands).
-fn delayed_command(s: &mut State, m: usize, command: f64, tick: u64) -> f64 {
-    let ring = &mut s.delayed[m];
+fn delayed_command(ring: &mut [f64], command: f64, tick: u64) -> f64 {
     if ring.is_empty() {
         return command;
     }

@@ -39,8 +39,6 @@ pub struct Work {
     xc: Vec<f64>,
     /// Each magnet's mean force over the last coil half step (N), pulling towards the magnet.
     pub(super) mean_magnet_force: Vec<f64>,
-    /// Each magnet's force at the latest event inside a coil half step (N).
-    pub(super) magnet_force_now: Vec<f64>,
     /// Each coil with the rotor held for the current half step.
     pub(super) coil: Vec<super::coils::HeldCoil>,
     /// The accelerations at the step's start: modal (both planes), spin, axial.
@@ -93,7 +91,6 @@ impl Work {
             start_a: vec![0.0; modes],
             start_b: vec![0.0; modes],
             mean_magnet_force: vec![0.0; magnets],
-            magnet_force_now: vec![0.0; magnets],
             coil: vec![Default::default(); magnets],
             start_spin: 0.0,
             start_axial: vec![0.0; axial_force.len()],
