@@ -60,8 +60,9 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, t1: f64, hold: H
         match (*period, p.magnet(magnets.start).1) {
             (Some(period), Some(amp)) if switching => advance_clocked(amp, s, inp, bearing, magnets, period, t0, t1, w),
             _ => {
+                let loop_decay = decay(p.settings.amplifier_bandwidth * (t1 - t0));
                 for m in magnets {
-                    advance_continuous(p, s, inp, m, t1 - t0, w);
+                    advance_continuous(p, s, inp, m, t1 - t0, loop_decay, w);
                 }
             }
         }
@@ -184,8 +185,8 @@ fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize,
 
 /// Magnet m over dt with the averaged amplifier (or an ideal current source without one): the
 /// unsaturated current loop relaxes the flux to L I_cc at the loop's bandwidth; a saturated one
-/// applies +/-Umax. The mean force is trapezoidal.
-fn advance_continuous(p: &Plant, s: &mut State, inp: &Inputs, m: usize, dt: f64, w: &mut Work) {
+/// applies +/-Umax (`loop_decay` is exp(-w_bw dt)). The mean force is trapezoidal.
+fn advance_continuous(p: &Plant, s: &mut State, inp: &Inputs, m: usize, dt: f64, loop_decay: f64, w: &mut Work) {
     let c = w.coil[m];
     let amp = p.magnet(m).1;
     let command = inp.current_command[m];
@@ -194,7 +195,7 @@ fn advance_continuous(p: &Plant, s: &mut State, inp: &Inputs, m: usize, dt: f64,
     let limit = amp.map_or(f64::INFINITY, |a| a.u_max);
     s.flux[m] = if u.abs() < limit {
         let target = c.inductance * command.max(0.0);
-        target + (s.flux[m] - target) * decay(p.settings.amplifier_bandwidth * dt)
+        target + (s.flux[m] - target) * loop_decay
     } else {
         c.update(dt).apply(s.flux[m], u)
     };

@@ -159,7 +159,8 @@ pub struct StepFailure {
 
 /// Evaluates the forces of the current state into `w` (for the outputs before the first step).
 pub fn evaluate(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, w: &mut Work) {
-    bearing_forces(p, s, inp, tun, ramp, MagnetForces::Now, w);
+    record_displacements(p, s, false, w);
+    bearing_forces(p, s, inp, tun, ramp, MagnetForces::Now, Hold::End, w);
     coils_and_sensors_outputs(p, s, inp, w);
 }
 
@@ -197,7 +198,8 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
     s.time = t_end;
     apply_sensor_faults(p, s, tun);
     // The outputs (currents, forces, contacts) at the communication point itself.
-    bearing_forces(p, s, inp, tun, ramp, MagnetForces::Now, w);
+    record_displacements(p, s, false, w);
+    bearing_forces(p, s, inp, tun, ramp, MagnetForces::Now, Hold::End, w);
     Ok(())
 }
 
@@ -255,7 +257,7 @@ fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<Spe
     super::coils::advance(p, s, inp, t0, middle, Hold::Start, w);
     set_speed(s, ramp, t0);
     gyroscopic_turn(p, s, 0.5 * h, w);
-    forces(p, s, inp, tun, ramp, w);
+    forces(p, s, inp, tun, ramp, Hold::Start, w);
     drift(p, s, ramp, t0, h, w);
     s.time = t0 + h;
     record_displacements(p, s, false, w);
@@ -264,13 +266,14 @@ fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<Spe
     // Predict the end velocities with the start forces, evaluate the end forces with them (the
     // velocity-dependent forces need a consistent velocity), then correct by the difference.
     complete_velocities(p, s, ramp, t0, h, w, Completion::Predict);
-    forces(p, s, inp, tun, ramp, w);
+    forces(p, s, inp, tun, ramp, Hold::End, w);
     complete_velocities(p, s, ramp, t0, h, w, Completion::Correct);
     gyroscopic_turn(p, s, 0.5 * h, w);
     super::coils::advance_sensors(p, s, h, w);
 }
 
-/// Which recorded displacement the coils see over their half step.
+/// Which recorded displacements (before or after the drift) the coils see over their half step,
+/// and the forces use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Hold {
     Start,
@@ -418,11 +421,12 @@ pub(super) fn gap_displacement(p: &Plant, s: &State, m: usize) -> f64 {
     }
 }
 
-/// The generalized forces of (4) in both planes, the axial forces and the spin acceleration.
-fn forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, w: &mut Work) {
+/// The generalized forces of (4) in both planes, the axial forces and the spin acceleration, with
+/// the rotor at its recorded position `at`.
+fn forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, at: Hold, w: &mut Work) {
     w.ga.fill(0.0);
     w.gb.fill(0.0);
-    bearing_forces(p, s, inp, tun, ramp, MagnetForces::Mean, w);
+    bearing_forces(p, s, inp, tun, ramp, MagnetForces::Mean, at, w);
     rotor_forces(p, s, inp, tun, w);
 }
 
@@ -436,10 +440,11 @@ enum MagnetForces {
 }
 
 /// The forces the outputs report: magnets (or linear bearings), retainer contacts, axial forces
-/// and the spin acceleration (adding the bearings' share to the generalized forces); returns the
-/// friction torque.
-fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, magnets: MagnetForces, w: &mut Work) -> f64 {
-    radial_bearing_forces(p, s, tun, magnets, w);
+/// and the spin acceleration (adding the bearings' share to the generalized forces), with the
+/// rotor at its recorded position `at`; returns the friction torque.
+#[allow(clippy::too_many_arguments)]
+fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, magnets: MagnetForces, at: Hold, w: &mut Work) -> f64 {
+    radial_bearing_forces(p, s, tun, magnets, at, w);
     let friction_torque = retainer_forces(p, s, w);
     axial_forces(p, s, magnets, w);
     w.spin_acceleration = match ramp {
@@ -457,10 +462,11 @@ fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: 
 
 /// Magnet (or linear-bearing) forces; the generalized force is the remainder F + s_b y over the
 /// stiffness s_b that the linear flow already carries.
-fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, magnets: MagnetForces, w: &mut Work) {
+fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, magnets: MagnetForces, at: Hold, w: &mut Work) {
     let epoch = p.epoch(s.time);
     for (i, b) in p.radial.iter().enumerate() {
-        let y = p.displacement(&b.row, s);
+        let recorded = if at == Hold::Start { &w.magnet_start } else { &w.magnet_end };
+        let y = [recorded[4 * i], recorded[4 * i + 2]];
         let linear = matches!(p.settings.laws[i], super::BearingLaw::Linear { .. });
         let v = if linear { p.velocity(&b.row, s) } else { [0.0; 2] };
         for axis in 0..2 {
@@ -492,7 +498,8 @@ fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, magnets: MagnetFo
 fn retainer_forces(p: &Plant, s: &mut State, w: &mut Work) -> f64 {
     let mut torque = 0.0;
     for (j, (row, retainer)) in p.retainers.iter().enumerate() {
-        let c = retainer.contact(p.displacement(row, s), p.velocity(row, s), s.speed);
+        let u = p.displacement(row, s);
+        let c = if retainer.touches(u) { retainer.contact(u, p.velocity(row, s), s.speed) } else { Contact::default() };
         let touching = c.normal > 0.0;
         if touching && !s.in_contact[j] {
             s.touchdowns[j] += 1;

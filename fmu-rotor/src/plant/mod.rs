@@ -61,8 +61,20 @@ impl Square {
     }
 }
 
+/// The dot product, summed in four interleaved partial sums (which the compiler keeps in vector
+/// registers; a single running sum would serialise every addition).
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (blocks_a, blocks_b) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = blocks_a.remainder().iter().zip(blocks_b.remainder()).map(|(x, y)| x * y).sum();
+    let mut partial = [0.0; 4];
+    for (x, y) in blocks_a.zip(blocks_b) {
+        for i in 0..4 {
+            partial[i] += x[i] * y[i];
+        }
+    }
+    (partial[0] + partial[2]) + (partial[1] + partial[3]) + tail
 }
 
 /// How a radial AMB acts on the rotor.

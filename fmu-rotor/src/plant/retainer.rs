@@ -43,6 +43,11 @@ impl Retainer {
         }
     }
 
+    /// Whether the rotor centre at `u` is beyond the clearance (the condition for a contact force).
+    pub fn touches(&self, u: [f64; 2]) -> bool {
+        (self.offset[0] - u[0]).hypot(self.offset[1] - u[1]) > self.clearance
+    }
+
     /// The contact of a rotor centre at `u` moving with `v`, spinning at `omega` (11)-(16).
     pub fn contact(&self, u: [f64; 2], v: [f64; 2], omega: f64) -> Contact {
         let delta = [self.offset[0] - u[0], self.offset[1] - u[1]];
