@@ -141,6 +141,9 @@ fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize,
     let flux = &mut s.flux[magnets.clone()];
     let level = &mut s.level[magnets.clone()];
     let voltage = &mut w.voltage[magnets.clone()];
+    let last_error = &mut s.last_error[magnets.clone()];
+    let delayed = &mut s.delayed[magnets.clone()];
+    let commands = &inp.current_command[magnets.clone()];
     for (c, &psi) in coils.iter_mut().zip(flux.iter()) {
         c.whole_tick = c.update(period);
         c.force = c.force(psi);
@@ -166,11 +169,11 @@ fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize,
         t = next;
         if t >= due - snap {
             ticks += 1;
-            for (i, m) in magnets.clone().enumerate() {
-                let command = delayed_command(&mut s.delayed[m], inp.current_command[m], ticks);
-                let e = amp.error(flux[i] / coils[i].inductance, command);
-                level[i] = amp.switch(level[i], e, s.last_error[m]);
-                s.last_error[m] = e;
+            let magnets = coils.iter().zip(flux.iter()).zip(level.iter_mut()).zip(last_error.iter_mut()).zip(delayed.iter_mut()).zip(commands);
+            for (((((c, psi), l), last), ring), &command) in magnets {
+                let e = amp.error(psi / c.inductance, delayed_command(ring, command, ticks));
+                *l = amp.switch(*l, e, *last);
+                *last = e;
             }
         }
         if next >= t1 {
