@@ -8,9 +8,13 @@ against an expectation that does not come from the scenario itself:
 - the stability map of a rigid rotor (a short thick cylinder this test writes, bending modes above
   7 kHz) against the analytic rigid-rotor region, within one grid cell;
 - the run-up: the amplitude peaks within 5% of a critical speed of the Campbell diagram computed
-  with the bearings' effective closed-loop stiffness.
+  with the bearings' effective closed-loop stiffness;
+- the RSM: the 1x response superposes over imbalance changes; a weakened joint lowers the modes
+  (Rayleigh) but not the supercritical 1x; an axis failure shifts the response to the mode of the
+  rotor without that bearing, and a whole-bearing failure rattles on the retainer.
 """
 
+import csv
 import json
 import math
 import subprocess
@@ -22,6 +26,7 @@ import pytest
 from conftest import EXAMPLES, ROOT
 from machine_file import MachineFile
 from rotoramb.scenarios import run_scenario
+from rotoramb.scenarios import rsm
 from rotoramb.scenarios import stability_map as sm
 from rotoramb.scenarios.common import Context, Machine, dumps_toml
 from rotoramb.scenarios.rigid import RigidLoop, char_poly_no_lag, dynamic_stiffness, expm
@@ -172,3 +177,73 @@ def test_runup_peaks_at_the_effective_critical_speed(tmp_path):
     rows = np.loadtxt(tmp_path / "runup" / "runup.csv", delimiter=",", skiprows=1)
     assert s["peak_amplitude_um"] > 2 * np.median(rows[rows[:, 0] < 2000, 1])
     assert sum(s["retainer_touchdowns"].values()) == 0
+
+
+# --- the RSM fault signatures ---------------------------------------------------------------------
+def test_rsm_generator_imbalance_change_superposes_and_is_strongest_at_amb1(tmp_path):
+    """The 1x response is linear in the imbalance: X(generator x2) - X(one-sided) = X(generator
+    alone), which bounds each AMB's change, |ratio - 1| <= |X(gen alone)| / |X(one-sided)|.
+    AMB1, at the generator's free end, carries almost only the generator's imbalance, so doubling
+    it raises AMB1 most; the turbocompressor's AMBs get the generator's share through the clutch."""
+    s = run_scenario("rsm-imbalance", machine=EXAMPLES["rsm"], out=tmp_path / "imb", quick=True, progress=False)
+    amp, ph = s["amplitudes_1x_um"], s["phase_1x_deg"]
+    x = {c: {n: amp[c][n] * np.exp(1j * np.radians(ph[c][n])) for n in amp[c]} for c in amp}
+    one, two, alone = x["one-sided imbalance"], x["generator imbalance x2"], x["generator imbalance alone"]
+    for n in one:
+        # Switching amplifiers: their current band (+/-0.1 A, +/-60 N) leaves ~0.1 um on a 0.3 s lock-in.
+        assert abs(two[n] - one[n] - alone[n]) < 0.3, (n, two[n], one[n], alone[n])
+        ratio = abs(two[n]) / abs(one[n])
+        assert abs(ratio - 1) <= abs(alone[n]) / abs(one[n]) + 0.05, n
+    ratio = s["ratio_to_one_sided"]["generator imbalance x2"]
+    assert ratio["AMB1"] > 1.5 and ratio["AMB1"] == max(ratio.values())
+    for n in ("AMB3", "AMB4"):
+        assert abs(ratio[n] - 1) < 0.5 * (ratio["AMB1"] - 1), (n, ratio)
+    rows = {r["case"]: r for r in csv.DictReader(open(tmp_path / "imb" / "table1.csv"))}
+    assert [float(rows["one-sided imbalance"][f"AMB{i}_paper_um"]) for i in range(1, 5)] == list(rsm.PAPER_TABLE1["one-sided imbalance"])
+
+
+def test_rsm_weakened_element_lowers_the_modes_but_not_the_supercritical_1x(tmp_path):
+    """Weakening a joint cannot raise a natural frequency (Rayleigh), and the rebuilt basis must
+    show it. At 3600 rpm the RSM runs above all its bearing modes (the highest below 48 Hz), where
+    a one-sided uniform eccentricity e makes the line whirl about its mass axis: |1x| of the order
+    of e at every AMB, whatever the joint (a uniform translation strains no joint), so the
+    weakened element changes the 1x by far less than the paper's tenfold. An imbalance beyond
+    the joint does feel it: the hinge cuts AMB2 off from it."""
+    s = run_scenario("rsm-stiffness", machine=EXAMPLES["rsm"], out=tmp_path / "stiff", quick=True, progress=False)
+    nominal, weak = s["forward_critical_speeds_rpm"]["initial rigidity"], s["forward_critical_speeds_rpm"]["changed rigidity"]
+    assert len(weak) >= len(nominal) > 3
+    assert all(w <= n * (1 + 1e-6) for w, n in zip(sorted(weak), sorted(nominal)))
+    assert any(w < 0.9 * n for w, n in zip(sorted(weak), sorted(nominal)))
+    e = 8.0  # um: the machine file's one-sided eccentricity
+    assert MachineFile(EXAMPLES["rsm"]).raw["imbalance"][0]["e1"] == "8 um"
+    for case in ("initial rigidity", "changed rigidity"):
+        for n, a in s["amplitudes_1x_um"][case].items():
+            assert 0.5 * e < a < 1.5 * e, (case, n, a)
+    for n, r in s["ratio_changed_to_initial"].items():
+        assert 0.75 < r < 1.33, (n, r)
+    # An imbalance only beyond the joint: hinged, that part whirls on its own about its mass axis
+    # (held by AMB1 and the hinge's shear, above its pendulum mode), so AMB2 loses most of it.
+    assert s["ratio_changed_to_initial_imbalance_beyond_joint"]["AMB2"] < 0.5
+
+
+def test_rsm_axis_failure_frees_the_pivot_mode_and_a_bearing_failure_rattles(tmp_path):
+    """AMB1.y loses its force: the vertical rotor has no lateral load, so nothing pushes it to the
+    retainer; the generator's end is now held in y only by AMB2 and the clutch, and the response
+    shifts to the new low mode of the rotor without AMB1 (`fmu-export modes` with its support ~0).
+    That basis puts AMB2's stiffness c_n at its magnet; the PD acts on AMB2's sensor 0.2 m nearer
+    the pivot (the clutch), which lowers the mode's effective stiffness: the co-simulated frequency
+    is 0.65-0.7 times the basis' (1.4-1.6 against 2.2 Hz), so allow 0.5-1.5 (a factor 4 to 0.44 in
+    stiffness). With the whole of AMB1 lost (y and z) that mode whirls out to the retainer and
+    rattles there."""
+    s = run_scenario("rsm-axis-failure", machine=EXAMPLES["rsm"], out=tmp_path / "fail", quick=True, progress=False)
+    pivot = s["modes_created_by_the_failure_hz"]
+    assert len(pivot) == 1 and pivot[0] < 0.2 * 60
+    y, yz = s["cases"]["AMB1.y fails"], s["cases"]["AMB1 fails (y and z)"]
+    clearance = s["retainer_clearance_um"]
+    for c in (y, yz):
+        assert abs(c["dominant_frequency_before_hz"] - 60.0) < 1.0
+        assert c["subsync_rms_after_um"] > 5 * c["subsync_rms_before_um"]
+    assert 0.5 * pivot[0] < y["dominant_frequency_after_hz"] < 1.5 * pivot[0]
+    assert sum(y["retainer_touchdowns_after_failure"].values()) == 0 and y["max_y_after_um"] < 0.5 * clearance
+    assert yz["retainer_touchdowns_after_failure"]["R1"] >= 5
+    assert yz["max_radius_after_um"] > 0.5 * clearance and yz["dominant_frequency_after_hz"] < 0.2 * 60

@@ -6,17 +6,21 @@ an expectation that does not come from the scenario itself:
   against the analytic discrete closed loop 1 / (1 + L(z)), L = -K(z) G(z): the zero-order-hold
   plant with the sensor lag (rigid.py's matrix exponential), the PD law with its one-sample delay;
 - the fault signatures' 1x amplitude against a plain least-squares fit of the same run, and the
-  doubled imbalance doubling it (linear at small amplitude, averaged amplifier).
+  doubled imbalance doubling it (linear at small amplitude, averaged amplifier);
+- the command line's --faults/--speeds (signatures) and --speeds/--axes/--freqs/--set
+  (sensitivity) against the same linear expectations.
 """
 
 import csv
 import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from conftest import EXAMPLES
+from conftest import EXAMPLES, ROOT
 from rotoramb.scenarios import run_scenario
 from rotoramb.scenarios import sensitivity as sens
 from rotoramb.scenarios.common import Context, Machine, dumps_toml
@@ -115,3 +119,50 @@ def test_signatures_1x_is_the_least_squares_amplitude_and_doubles_with_the_imbal
     header = (out / "signatures.csv").read_text().splitlines()[0].split(",")
     assert {"fault", "amb", "disp_1x_y_amp", "disp_2x_z_phase_deg", "cur_1x_y_amp", "subsync_rms_y_um",
             "ellipticity", "whirl", "touchdowns"} <= set(header)
+
+
+# --- the command line's fault, speed, axis and frequency options ----------------------------------
+def scenario_cli(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(ROOT / "scripts" / "scenario"), *args, "--no-progress"],
+                          capture_output=True, text=True, cwd=ROOT)
+
+
+def test_signatures_cli_faults_and_speeds_scale_the_imbalance_response(tmp_path):
+    """--faults and --speeds: three faults at two speeds, one table. The averaged-amplifier response
+    is linear in the imbalance, so at each speed imbalance.scale = 2 doubles the 1x and a custom
+    imbalance.scale = -1 gives the same amplitude turned by 180 degrees."""
+    out = tmp_path / "sig"
+    proc = scenario_cli("signatures", "--quick", "--out", str(out), "--faults", "healthy", "imbalance x2",
+                        "turned: imbalance.scale=-1", "--speeds", "3000", "3600")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["speed_rpm"] == [3000.0, 3600.0] and list(s["faults"]) == ["healthy", "imbalance x2", "turned"]
+    rows = {(r["fault"], r["speed_rpm"], r["amb"]): r for r in s["rows"]}
+    assert len(rows) == 3 * 2 * 2
+    for rpm in (3000.0, 3600.0):
+        for amb in ("lower", "upper"):
+            h, d, t = (rows[(f, rpm, amb)] for f in ("healthy", "imbalance x2", "turned"))
+            assert d["disp_1x_y_amp"] / h["disp_1x_y_amp"] == pytest.approx(2.0, rel=0.02), (rpm, amb)
+            assert t["disp_1x_y_amp"] == pytest.approx(h["disp_1x_y_amp"], rel=0.02), (rpm, amb)
+            turn = (t["disp_1x_y_phase_deg"] - h["disp_1x_y_phase_deg"]) % 360
+            assert turn == pytest.approx(180.0, abs=2.0), (rpm, amb)
+    # The two speeds give different responses (the speed reached the FMU).
+    assert rows[("healthy", 3000.0, "lower")]["disp_1x_y_amp"] != pytest.approx(rows[("healthy", 3600.0, "lower")]["disp_1x_y_amp"], rel=0.05)
+    assert scenario_cli("signatures", "--quick", "--out", str(tmp_path / "bad"), "--faults", "no such fault").returncode == 2
+
+
+def test_sensitivity_cli_axes_freqs_and_start_values_match_the_discrete_loop(tmp_path):
+    """--speeds, --axes, --freqs and --set on the one-bearing rigid rotor: the measured |G_s| at
+    the requested frequencies equals the analytic discrete closed loop (as in the Python test)."""
+    path = tmp_path / "rigid-one-bearing.toml"
+    path.write_text(dumps_toml(one_bearing_rigid_machine()))
+    out = tmp_path / "sens"
+    proc = scenario_cli("sensitivity", "--machine", str(path), "--out", str(out), "--speeds", "0", "--axes", "centre.y",
+                        "--freqs", "60:400:2", "--set", "amplifier.bandwidth=1e6")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = list(csv.DictReader(open(out / "sensitivity.csv")))
+    f = np.array([float(r["f_hz"]) for r in rows])
+    assert [r["channel"] for r in rows] == ["centre.y", "centre.y"] and np.allclose(f, [60.0, 400.0], rtol=0.02)
+    measured = np.array([float(r["Gs_abs"]) for r in rows])
+    expected = np.abs(analytic_sensitivity(Machine(path), f))
+    assert np.all(np.abs(measured / expected - 1) < 0.05), list(zip(f, measured, expected))

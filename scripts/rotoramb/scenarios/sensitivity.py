@@ -193,6 +193,10 @@ def run(ctx: Context, speeds_rpm: Sequence[float] | None = None, channels: Seque
         speeds_rpm = [0.0, m.rated_speed * 30 / math.pi] if m.rated_speed else [0.0]
     if channels is None:
         channels = [f"{m.radial[0].name}.y"] if ctx.quick else [f"{b.name}.{ax}" for b in m.radial for ax in ("y", "z")]
+    known = [f"{b.name}.{ax}" for b in m.radial for ax in ("y", "z")]
+    unknown = [c for c in channels if c not in known]
+    if unknown:
+        raise ValueError(f"{m.name} has no radial axis {', '.join(unknown)}; it has {', '.join(known)}")
     freqs = list(frequencies) if frequencies is not None else default_frequencies(m, ctx.quick)
     if amplifier not in ("averaged", "switching"):
         raise ValueError(f"amplifier must be 'averaged' or 'switching', got {amplifier!r}")

@@ -21,7 +21,8 @@ that has it): `healthy`; `imbalance x2` (`imbalance.scale` = 2); `weakened <join
 `axis failure <b>.y` (`<b>.y.fault.no_force` from `fault.t_fail` = settle / 2);
 `gain change <b>` (`<b>.y|z.B_dif` halved, the controller's tunable gains); `sensor bias <b>.y`
 (`<b>.y.fault.sensor_bias` = 20 um on the rotor FMU's sensor signal). Custom faults: pass
-`faults={name: {variable: value}}`.
+`faults={name: {variable: value}}`, or names to `faults_from_names` (the command line's --faults).
+Several speeds (`speeds_rpm`, --speeds): one run per fault and speed, one table.
 
 Outputs: signatures.csv (and signatures.parquet when pandas and pyarrow import),
 signatures_1x.png, timeseries/<fault>.npz (time, spin angle, displacements and I_star of the
@@ -33,7 +34,7 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -141,39 +142,87 @@ def _q(v):
     return quantity(v)
 
 
-def run(ctx: Context, faults: Mapping[str, Mapping] | None = None, speed_rpm: float | None = None,
+def fault_from_name(m: Machine, name: str, settle: float) -> dict:
+    """The FMU start values of a fault given by its name, as the command line takes it:
+    `healthy`, `imbalance x<k>`, `weakened <joint>` (rigidity 1e3 N m/rad), `axis failure <b>.<ax>`,
+    `gain change <b>` (B_dif halved), `sensor bias <b>.<ax>` (20 um), or a custom fault
+    `<label>: <variable>=<value>[, <variable>=<value>]` (true/false for Booleans)."""
+    text = name.strip()
+    if ":" in text:
+        return dict(_assignment(a) for a in text.split(":", 1)[1].split(",") if a.strip())
+    if text == "healthy":
+        return {}
+    patterns = (
+        (r"imbalance x([-+0-9.eE]+)", lambda g: {"imbalance.scale": float(g[0])}),
+        (r"weakened (\S+)", lambda g: {f"{g[0]}.rotational_stiffness": WEAK}),
+        (r"axis failure (\S+\.[yz])", lambda g: {f"{g[0]}.fault.no_force": True, f"{g[0]}.fault.t_fail": settle / 2}),
+        (r"gain change (\S+)", lambda g: {f"{g[0]}.{ax}.B_dif": 0.5 * m.B_dif for ax in ("y", "z")}),
+        (r"sensor bias (\S+\.[yz])", lambda g: {f"{g[0]}.fault.sensor_bias": BIAS}),
+    )
+    for pattern, settings in patterns:
+        hit = re.fullmatch(pattern, text)
+        if hit:
+            return settings(hit.groups())
+    raise ValueError(f"unknown fault {name!r}: use healthy, 'imbalance x2', 'weakened <joint>', 'axis failure <b>.y', "
+                     "'gain change <b>', 'sensor bias <b>.y' or '<label>: <variable>=<value>, ...'")
+
+
+def _assignment(text: str) -> tuple[str, float | bool]:
+    key, sep, value = text.partition("=")
+    if not sep:
+        raise ValueError(f"not an assignment <variable>=<value>: {text!r}")
+    v = value.strip().lower()
+    return key.strip(), (v == "true") if v in ("true", "false") else float(v)
+
+
+def faults_from_names(m: Machine, names, settle: float) -> dict[str, dict]:
+    """{label: FMU start values} for a list of fault names (`fault_from_name`)."""
+    return {n.split(":", 1)[0].strip(): fault_from_name(m, n, settle) for n in names}
+
+
+def run(ctx: Context, faults: Mapping[str, Mapping] | Sequence[str] | None = None, speed_rpm: float | None = None,
         stop_time: float | None = None, settle: float | None = None, amplifier: str = "averaged",
-        parameters: Mapping | None = None) -> dict:
-    """faults: {name: {FMU variable: start value}} (default: see the module doc; `--quick`: healthy,
-    imbalance x2, sensor bias); speed_rpm: default the rated speed; stop_time / settle (s): default
-    1.5 / 0.7 (`--quick` 0.5 / 0.25); amplifier: "averaged" (default) or "switching";
-    parameters: start values for every run (e.g. amplifier.bandwidth)."""
+        parameters: Mapping | None = None, speeds_rpm: Sequence[float] | None = None) -> dict:
+    """faults: {name: {FMU variable: start value}} or a list of fault names (`fault_from_name`)
+    (default: see the module doc; `--quick`: healthy, imbalance x2, sensor bias); speed_rpm:
+    default the rated speed, or speeds_rpm: several speeds (rows for each, `speed_rpm` in every
+    row); stop_time / settle (s): default 1.5 / 0.7 (`--quick` 0.5 / 0.25); amplifier:
+    "averaged" (default) or "switching"; parameters: start values for every run (e.g.
+    amplifier.bandwidth)."""
     m = Machine(ctx.machine)
     fm = ctx.export()
-    w = (speed_rpm * math.pi / 30) if speed_rpm is not None else (m.rated_speed or 3600 * math.pi / 30)
+    rated = (m.rated_speed or 3600 * math.pi / 30) * 30 / math.pi
+    speeds = list(speeds_rpm) if speeds_rpm else [speed_rpm if speed_rpm is not None else rated]
     T = stop_time or (0.5 if ctx.quick else 1.5)
     ts = settle if settle is not None else (0.25 if ctx.quick else 0.7)
-    faults = dict(faults) if faults is not None else default_faults(m, ts, ctx.quick)
+    if faults is None:
+        faults = default_faults(m, ts, ctx.quick)
+    elif not isinstance(faults, Mapping):
+        faults = faults_from_names(m, faults, ts)
+    faults = dict(faults)
     if amplifier not in ("averaged", "switching"):
         raise ValueError(f"amplifier must be 'averaged' or 'switching', got {amplifier!r}")
-    base = {"amplifier.averaged": amplifier == "averaged", "spin.prescribed": True, "spin.initial_speed": w, "drive.speed": w}
-    base.update(parameters or {})
     signals = [f"{b.name}.{ax}.{s}" for b in m.radial for ax in ("y", "z") for s in ("displacement", "I_star")]
     record = ["spin.angle", *signals] + [f"{r}.touchdowns" for r in m.retainers]
     (ctx.out / "timeseries").mkdir(parents=True, exist_ok=True)
-    table, window, series = [], None, {}
-    for name, fp in faults.items():
-        p = dict(base)
-        p.update(fp)
-        bar = ctx.bar(f"signatures: {name}")
-        res = cosimulate([fm.rotor, fm.amb], stop_time=T, record=record, parameters=p, progress=bar)
-        bar.done()
-        rows, window = analyse(res, m, w, ts)
-        for r in rows:
-            table.append({"fault": name, **r})
-        npz = ctx.out / "timeseries" / f"{_slug(name)}.npz"
-        np.savez_compressed(npz, time=res.time, **{"spin.angle": res["spin.angle"]}, **{s: res[s] for s in signals})
-        series[name] = npz.relative_to(ctx.out).as_posix()
+    table, windows, series = [], {}, {}
+    for rpm in speeds:
+        w = rpm * math.pi / 30
+        base = {"amplifier.averaged": amplifier == "averaged", "spin.prescribed": True, "spin.initial_speed": w, "drive.speed": w}
+        base.update(parameters or {})
+        for name, fp in faults.items():
+            key = name if len(speeds) == 1 else f"{name} @ {rpm:g} rpm"
+            p = dict(base)
+            p.update(fp)
+            bar = ctx.bar(f"signatures: {key}")
+            res = cosimulate([fm.rotor, fm.amb], stop_time=T, record=record, parameters=p, progress=bar)
+            bar.done()
+            rows, windows[rpm] = analyse(res, m, w, ts)
+            for r in rows:
+                table.append({"fault": name, "speed_rpm": rpm, **r})
+            npz = ctx.out / "timeseries" / f"{_slug(key)}.npz"
+            np.savez_compressed(npz, time=res.time, **{"spin.angle": res["spin.angle"]}, **{s: res[s] for s in signals})
+            series[key] = npz.relative_to(ctx.out).as_posix()
     cols = list(table[0].keys())
     for r in table:
         cols += [c for c in r if c not in cols]
@@ -187,25 +236,37 @@ def run(ctx: Context, faults: Mapping[str, Mapping] | None = None, speed_rpm: fl
         files["parquet"] = "signatures.parquet"
     except ImportError:
         pass
-    png = _plot(ctx.out / "signatures_1x.png", table, [b.name for b in m.radial], list(faults),
-                f"{m.name}: 1x displacement (y) per fault at {w * 30 / math.pi:.0f} rpm")
+    png = _plot(ctx.out / "signatures_1x.png", [r for r in table if r["speed_rpm"] == speeds[-1]], [b.name for b in m.radial],
+                list(faults), f"{m.name}: 1x displacement (y) per fault at {speeds[-1]:.0f} rpm")
     files["plot"] = png.name
-    by = {f: {r["amb"]: r for r in table if r["fault"] == f} for f in faults}
-    summary = {"scenario": "signatures", "machine": m.name, "speed_rpm": w * 30 / math.pi, "amplifier": amplifier,
-               "stop_time_s": T, "settle_s": ts, "steady_window": window, "faults": {k: dict(v) for k, v in faults.items()},
-               "rows": table, "files": files}
-    if "healthy" in by:
-        summary["ratio_1x_y_to_healthy"] = {f: {a: r["disp_1x_y_amp"] / by["healthy"][a]["disp_1x_y_amp"] for a, r in rows_.items()}
-                                            for f, rows_ in by.items() if f != "healthy"}
+    summary = {"scenario": "signatures", "machine": m.name, "speed_rpm": speeds[0] if len(speeds) == 1 else speeds,
+               "amplifier": amplifier, "stop_time_s": T, "settle_s": ts, "steady_window": windows[speeds[-1]],
+               "steady_windows": {f"{k:g} rpm": v for k, v in windows.items()},
+               "faults": {k: dict(v) for k, v in faults.items()}, "rows": table, "files": files}
+    if "healthy" in faults:
+        ratios = {rpm: _ratios_to_healthy([r for r in table if r["speed_rpm"] == rpm]) for rpm in speeds}
+        summary["ratio_1x_y_to_healthy"] = ratios[speeds[0]] if len(speeds) == 1 else {f"{k:g} rpm": v for k, v in ratios.items()}
     write_summary(ctx.out, summary)
-    lines = [f"signatures ({m.name}, {w * 30 / math.pi:.0f} rpm, {amplifier} amplifier, window {window['revolutions']} rev "
-             f"{window['t0_s']:.3f}-{window['t1_s']:.3f} s, rectangular):",
-             f"  {'fault':28s} {'AMB':8s} {'1x y um':>8s} {'2x y um':>8s} {'1x I* A':>8s} {'sub um':>7s} {'ellip':>6s} whirl     touch"]
-    for r in table:
-        lines.append(f"  {r['fault']:28s} {r['amb']:8s} {r['disp_1x_y_amp']:8.2f} {r['disp_2x_y_amp']:8.3f} {r['cur_1x_y_amp']:8.4f} "
-                     f"{r['subsync_rms_y_um']:7.2f} {r['ellipticity']:6.2f} {r['whirl']:9s} {r.get('touchdowns', '')}")
-    summary["_lines"] = lines
+    summary["_lines"] = _lines(m, speeds, amplifier, windows, table)
     return summary
+
+
+def _ratios_to_healthy(table: list[dict]) -> dict:
+    by: dict = {}
+    for r in table:
+        by.setdefault(r["fault"], {})[r["amb"]] = r
+    return {f: {a: r["disp_1x_y_amp"] / by["healthy"][a]["disp_1x_y_amp"] for a, r in rows.items()} for f, rows in by.items() if f != "healthy"}
+
+
+def _lines(m: Machine, speeds: list[float], amplifier: str, windows: dict, table: list[dict]) -> list[str]:
+    w = windows[speeds[-1]]
+    lines = [f"signatures ({m.name}, {', '.join(f'{s:.0f}' for s in speeds)} rpm, {amplifier} amplifier, window {w['revolutions']} rev "
+             f"{w['t0_s']:.3f}-{w['t1_s']:.3f} s, rectangular):",
+             f"  {'fault':28s} {'rpm':>6s} {'AMB':8s} {'1x y um':>8s} {'2x y um':>8s} {'1x I* A':>8s} {'sub um':>7s} {'ellip':>6s} whirl     touch"]
+    for r in table:
+        lines.append(f"  {r['fault']:28s} {r['speed_rpm']:6.0f} {r['amb']:8s} {r['disp_1x_y_amp']:8.2f} {r['disp_2x_y_amp']:8.3f} "
+                     f"{r['cur_1x_y_amp']:8.4f} {r['subsync_rms_y_um']:7.2f} {r['ellipticity']:6.2f} {r['whirl']:9s} {r.get('touchdowns', '')}")
+    return lines
 
 
 def _plot(png: Path, table: list[dict], ambs: list[str], faults: list[str], title: str) -> Path:
