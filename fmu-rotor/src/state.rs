@@ -6,7 +6,7 @@ use crate::plant::amplifier::Level;
 use crate::plant::integrator::Work;
 use crate::plant::retainer::Contact;
 use crate::plant::{self, Inputs, Plant, Tunables};
-use crate::variables::{Var, DEFAULT_BANDWIDTH, DEFAULT_MAX_STEP};
+use crate::variables::{default_bandwidth, Var, DEFAULT_MAX_STEP};
 use fmi_slave::bytes::{ByteReader, ByteWriter};
 use machine::{ConnectionKind, Machine};
 
@@ -40,7 +40,7 @@ impl Config {
             prescribed: false,
             initial_speed: 0.0,
             averaged: false,
-            bandwidth: DEFAULT_BANDWIDTH,
+            bandwidth: default_bandwidth(machine),
             max_step: DEFAULT_MAX_STEP,
             start_on_stops: false,
             linear: vec![false; machine.radial_ambs.len()],

@@ -64,9 +64,22 @@ pub enum Var {
     SensorStuckTime(usize),
 }
 
-/// Default internal step limit (s) and averaged-amplifier bandwidth (rad/s).
+/// Default internal step limit (s).
 pub const DEFAULT_MAX_STEP: f64 = 1e-4;
-pub const DEFAULT_BANDWIDTH: f64 = 2.0 * std::f64::consts::PI * 2000.0;
+
+/// Averaged-amplifier bandwidth (rad/s) of a machine without amplifier clocks.
+pub const FALLBACK_BANDWIDTH: f64 = 2.0 * std::f64::consts::PI * 2000.0;
+
+/// The averaged amplifier's default current-loop bandwidth (rad/s), as the machine's switching
+/// amplifiers respond: a three-level amplifier acts on the current error at its next clock tick
+/// and then changes the current at up to Umax / L (the averaged model's voltage limit), so its
+/// small-signal lag is one clock period at most: w_bw = 1 / T_clock of the slowest clock
+/// (1e5 rad/s, 16 kHz, for a 100 kHz clock). Without clocks, [`FALLBACK_BANDWIDTH`].
+pub fn default_bandwidth(machine: &Machine) -> f64 {
+    let clocks = machine.radial_ambs.iter().filter_map(|b| b.amplifier.as_ref()).chain(machine.axial_ambs.iter().filter_map(|a| a.amplifier.as_ref()));
+    let slowest_period = clocks.map(|a| 1.0 / a.clock).reduce(f64::max);
+    slowest_period.map_or(FALLBACK_BANDWIDTH, |period| 1.0 / period)
+}
 
 use Causality as C;
 use Variability as V;
@@ -260,7 +273,7 @@ fn parameters(t: &mut Table, machine: &Machine) {
     let rated = machine.spin.rated_speed;
     t.parameter(Var::InitialSpeed, "spin.initial_speed", V::Fixed, "rad/s", 0.0, (-1e5, 1e5), &format!("spin speed at the start (rated: {rated:.6} rad/s)"));
     t.boolean(Var::Averaged, "amplifier.averaged", C::Parameter, V::Fixed, Some(false), "averaged amplifier (ideal current tracking) instead of the three-level switching one");
-    t.parameter(Var::Bandwidth, "amplifier.bandwidth", V::Fixed, "rad/s", DEFAULT_BANDWIDTH, (1.0, 1e9), "current-loop bandwidth of the averaged amplifier");
+    t.parameter(Var::Bandwidth, "amplifier.bandwidth", V::Fixed, "rad/s", default_bandwidth(machine), (1.0, 1e9), "current-loop bandwidth of the averaged amplifier (default: 1 / T_clock of the switching amplifiers)");
     t.parameter(Var::MaxStep, "integrator.max_step", V::Fixed, "s", DEFAULT_MAX_STEP, (1e-9, 1e-2), "largest internal integration step");
     t.boolean(Var::StartOnStops, "start_on_stops", C::Parameter, V::Fixed, Some(false), "start resting on the lower axial stops with the coils de-energised");
 }
