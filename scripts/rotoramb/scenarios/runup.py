@@ -37,6 +37,16 @@ from .common import Context, Machine, write_csv, write_machine, write_summary
 from .rigid import dynamic_stiffness
 
 
+def averaged_bandwidth(rotor_fmu: Path, parameters: dict) -> float:
+    """The averaged amplifier's current-loop bandwidth (rad/s) the run used: the parameter if it
+    was set, else the rotor FMU's start value."""
+    if "amplifier.bandwidth" in parameters:
+        return float(parameters["amplifier.bandwidth"])
+    from fmpy import read_model_description
+    md = read_model_description(str(rotor_fmu))
+    return float(next(v.start for v in md.modelVariables if v.name == "amplifier.bandwidth"))
+
+
 def bearing_dynamic_stiffness(machine: Machine, omega: float, A_pr: float | None = None, B_dif: float | None = None,
                               amplifier_bandwidth: float | None = None) -> dict[str, complex]:
     """-F/Y of each radial bearing's PD loop at the frequency omega (rad/s)."""
@@ -154,7 +164,7 @@ def run(ctx: Context, start_rpm: float = 0.0, end_rpm: float = 3600.0, ramp_time
     k1 = int(np.argmax(a1)) if a1.size else 0
 
     crit = critical_speeds(machine, ctx.out / "modes", max(end_rpm, 1.0), A_pr=A_pr, B_dif=B_dif,
-                           amplifier_bandwidth=(2 * math.pi * 2000.0 if amplifier == "averaged" else None))
+                           amplifier_bandwidth=(averaged_bandwidth(fm.rotor, params) if amplifier == "averaged" else None))
     in_range = [c for c in crit["effective"] if math.isfinite(c["speed_rpm"]) and start_rpm <= c["speed_rpm"] <= end_rpm]
     nearest = min(in_range, key=lambda c: abs(c["speed_rpm"] - peak_rpm)) if in_range else None
     p1 = float(c1[k1]) if a1.size else None
