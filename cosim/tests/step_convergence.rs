@@ -3,7 +3,7 @@
 //! PID control sampled at 10 kHz, retainers armed). The synchronous (1x) response at the upper AMB,
 //! fitted by least squares over six whole revolutions of the steady state, is computed at the
 //! default step and at half and a quarter of it: halving the step must change it by less than
-//! 0.1% (the convergence criterion).
+//! 0.1% (the convergence criterion; it changes by about 1e-4, then 1e-5).
 //!
 //! The amplifiers are the averaged ones: with the switching amplifiers the current wanders inside
 //! the dead-zone band (+/- dU / R_fb), a broadband force noise that gives the test stand about

@@ -60,9 +60,9 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, t1: f64, hold: H
         match (*period, p.magnet(magnets.start).1) {
             (Some(period), Some(amp)) if switching => advance_clocked(amp, s, inp, bearing, magnets, period, t0, t1, w),
             _ => {
-                let loop_decay = decay(p.settings.amplifier_bandwidth * (t1 - t0));
+                let relaxation = Relaxation::new(p.settings.amplifier_bandwidth, t1 - t0);
                 for m in magnets {
-                    advance_continuous(p, s, inp, m, t1 - t0, loop_decay, w);
+                    advance_continuous(p, s, inp, m, t1 - t0, &relaxation, w);
                 }
             }
         }
@@ -186,24 +186,48 @@ fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize,
     }
 }
 
+/// The unsaturated averaged current loop over dt: Psi(t) = T + (Psi0 - T) e^(-w_bw t) relaxes to
+/// the target T = L I_cc. The factors of its end value and of the exact mean of Psi^2 (the force):
+/// mean Psi^2 = T^2 + 2 T D m1 + D^2 m2 with D = Psi0 - T, m1 = (1 - e^(-b dt)) / (b dt) and
+/// m2 = (1 - e^(-2 b dt)) / (2 b dt). (A trapezoid would be far off: the loop settles within a
+/// fraction of a step.)
+#[derive(Clone, Copy, Debug)]
+struct Relaxation {
+    decay: f64,
+    m1: f64,
+    m2: f64,
+}
+
+impl Relaxation {
+    fn new(bandwidth: f64, dt: f64) -> Relaxation {
+        let x = bandwidth * dt;
+        let mean_of = |x: f64| if x == 0.0 { 1.0 } else { -(-x).exp_m1() / x };
+        Relaxation { decay: (-x).exp(), m1: mean_of(x), m2: mean_of(2.0 * x) }
+    }
+}
+
 /// Magnet m over dt with the averaged amplifier (or an ideal current source without one): the
-/// unsaturated current loop relaxes the flux to L I_cc at the loop's bandwidth; a saturated one
-/// applies +/-Umax (`loop_decay` is exp(-w_bw dt)). The mean force is trapezoidal.
-fn advance_continuous(p: &Plant, s: &mut State, inp: &Inputs, m: usize, dt: f64, loop_decay: f64, w: &mut Work) {
+/// unsaturated current loop relaxes the flux to L I_cc at the loop's bandwidth (mean force exact,
+/// [`Relaxation`]); a saturated one applies +/-Umax (the flux then changes at the coil's slow
+/// R / L: mean force trapezoidal).
+fn advance_continuous(p: &Plant, s: &mut State, inp: &Inputs, m: usize, dt: f64, relaxation: &Relaxation, w: &mut Work) {
     let c = w.coil[m];
     let amp = p.magnet(m).1;
     let command = inp.current_command[m];
-    let before = c.force(s.flux[m]);
+    let before = s.flux[m];
     let u = amplifier_voltage(p, s, inp, m, c.inductance);
     let limit = amp.map_or(f64::INFINITY, |a| a.u_max);
-    s.flux[m] = if u.abs() < limit {
-        let target = c.inductance * command.max(0.0);
-        target + (s.flux[m] - target) * loop_decay
-    } else {
-        c.update(dt).apply(s.flux[m], u)
-    };
     w.voltage[m] = u;
-    w.mean_magnet_force[m] = 0.5 * (before + c.force(s.flux[m]));
+    if u.abs() < limit {
+        let target = c.inductance * command.max(0.0);
+        let d = before - target;
+        s.flux[m] = target + d * relaxation.decay;
+        let mean_square = target * target + 2.0 * target * d * relaxation.m1 + d * d * relaxation.m2;
+        w.mean_magnet_force[m] = c.force_coefficient * mean_square;
+    } else {
+        s.flux[m] = c.update(dt).apply(before, u);
+        w.mean_magnet_force[m] = 0.5 * (c.force(before) + c.force(s.flux[m]));
+    }
 }
 
 /// The command `delay_ticks` clock ticks ago (the ring buffer holds the last commands).
@@ -228,5 +252,30 @@ pub fn advance_sensors(p: &Plant, s: &mut State, dt: f64, w: &Work) {
         } else {
             y1
         };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relaxation_gives_the_exact_mean_square_of_the_flux() {
+        // Psi(t) = T + D e^(-b t) over dt with b dt = 5 (a loop that settles within the interval),
+        // against a fine midpoint quadrature of Psi^2.
+        let (b, dt, target, d) = (1e5, 5e-5, 0.02, -0.015);
+        let r = Relaxation::new(b, dt);
+        let exact = target * target + 2.0 * target * d * r.m1 + d * d * r.m2;
+        let n = 200_000;
+        let quadrature = (0..n)
+            .map(|i| {
+                let t = (i as f64 + 0.5) * dt / n as f64;
+                let psi = target + d * (-b * t).exp();
+                psi * psi
+            })
+            .sum::<f64>()
+            / n as f64;
+        assert!((exact - quadrature).abs() < 1e-9 * exact, "{exact} vs {quadrature}");
+        assert!((r.decay - (-5f64).exp()).abs() < 1e-16);
     }
 }
