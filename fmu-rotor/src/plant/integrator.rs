@@ -317,18 +317,14 @@ fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
         }
         w.gyro_angle = angle;
     }
-    p.gyroscopic_vectors.mul_transpose(&s.va, &mut w.xa);
-    p.gyroscopic_vectors.mul_transpose(&s.vb, &mut w.xb);
+    p.gyroscopic_vectors.transpose_mul2(&s.va, &s.vb, &mut w.xa, &mut w.xb);
     for j in 0..p.modes {
         let (sin, cos) = (w.gyro_sin[j], w.gyro_cos[j]);
         let (x, y) = (w.xa[j], w.xb[j]);
         w.xa[j] = x * cos - y * sin;
         w.xb[j] = x * sin + y * cos;
     }
-    s.va.fill(0.0);
-    s.vb.fill(0.0);
-    p.gyroscopic_vectors.mul_add(1.0, &w.xa, &mut s.va);
-    p.gyroscopic_vectors.mul_add(1.0, &w.xb, &mut s.vb);
+    p.gyroscopic_vectors_t.transpose_mul2(&w.xa, &w.xb, &mut s.va, &mut s.vb);
 }
 
 fn set_speed(s: &mut State, ramp: Option<SpeedRamp>, t: f64) {
@@ -522,21 +518,17 @@ fn retainer_forces(p: &Plant, s: &mut State, w: &mut Work) -> f64 {
 fn rotor_forces(p: &Plant, s: &State, inp: &Inputs, tun: &Tunables, w: &mut Work) {
     let omega = s.speed;
     if let Some(coupling) = &p.coupling {
-        coupling.mul_add(1.0, &s.a, &mut w.ga);
-        coupling.mul_add(1.0, &s.b, &mut w.gb);
+        coupling.symmetric_mul_add2([1.0, 1.0], &s.a, &s.b, &mut w.ga, &mut w.gb);
     }
     if let Some(circulation) = &p.circulation {
-        circulation.mul_add(1.0, &s.b, &mut w.ga);
-        circulation.mul_add(-1.0, &s.a, &mut w.gb);
+        circulation.symmetric_mul_add2([1.0, -1.0], &s.b, &s.a, &mut w.ga, &mut w.gb);
     }
     for (joint, (d_rot, d_trans)) in p.joints.iter().zip(&tun.joint_change) {
         if *d_rot != 0.0 {
-            joint.rotational.mul_add(-d_rot, &s.a, &mut w.ga);
-            joint.rotational.mul_add(-d_rot, &s.b, &mut w.gb);
+            joint.rotational.symmetric_mul_add2([-d_rot, -d_rot], &s.a, &s.b, &mut w.ga, &mut w.gb);
         }
         if *d_trans != 0.0 {
-            joint.translational.mul_add(-d_trans, &s.a, &mut w.ga);
-            joint.translational.mul_add(-d_trans, &s.b, &mut w.gb);
+            joint.translational.symmetric_mul_add2([-d_trans, -d_trans], &s.a, &s.b, &mut w.ga, &mut w.gb);
         }
     }
     let (sin, cos) = s.angle.sin_cos();

@@ -43,6 +43,47 @@ impl Square {
         self.data.iter().any(|&v| v != 0.0).then_some(self)
     }
 
+    /// A symmetric matrix: (A + A^T) / 2 of a matrix that is symmetric up to round-off (a
+    /// projection Phi^T M Phi of a symmetric FE matrix), so that [`Square::symmetric_mul_add2`]
+    /// may run along its rows.
+    pub fn symmetrized(mut self) -> Square {
+        let n = self.n;
+        for i in 0..n {
+            for j in 0..i {
+                let mean = 0.5 * (self.data[i * n + j] + self.data[j * n + i]);
+                self.data[i * n + j] = mean;
+                self.data[j * n + i] = mean;
+            }
+        }
+        self
+    }
+
+    /// out_x += sx A x and out_y += sy A y for a symmetric A, in one pass over its rows: A x = A^T x
+    /// is the sum of the rows scaled by the components of x (no reductions, so the compiler keeps
+    /// the updates in vector registers). For any A this is out += s A^T x.
+    pub fn symmetric_mul_add2(&self, [sx, sy]: [f64; 2], x: &[f64], y: &[f64], out_x: &mut [f64], out_y: &mut [f64]) {
+        for ((row, &xi), &yi) in self.data.chunks_exact(self.n).zip(x).zip(y) {
+            let (cx, cy) = (sx * xi, sy * yi);
+            for ((ox, oy), a) in out_x.iter_mut().zip(out_y.iter_mut()).zip(row) {
+                *ox += cx * a;
+                *oy += cy * a;
+            }
+        }
+    }
+
+    /// The transpose.
+    pub fn transposed(&self) -> Square {
+        let n = self.n;
+        Square { n, data: (0..n * n).map(|k| self.data[(k % n) * n + k / n]).collect() }
+    }
+
+    /// out_x = A^T x and out_y = A^T y, in one pass over the rows of A.
+    pub fn transpose_mul2(&self, x: &[f64], y: &[f64], out_x: &mut [f64], out_y: &mut [f64]) {
+        out_x.fill(0.0);
+        out_y.fill(0.0);
+        self.symmetric_mul_add2([1.0, 1.0], x, y, out_x, out_y);
+    }
+
     /// out = A^T x.
     pub fn mul_transpose(&self, x: &[f64], out: &mut [f64]) {
         out.fill(0.0);
@@ -148,13 +189,15 @@ pub struct Plant {
     pub omega: Vec<f64>,
     /// C = H^T c H, the support springs the basis contains (integrated in the linear flow).
     pub support_return: Square,
-    /// E - G: attraction minus gravity's geometric stiffness, on a and b alike (explicit); None when zero.
+    /// E - G: attraction minus gravity's geometric stiffness, on a and b alike (explicit, symmetric); None when zero.
     pub coupling: Option<Square>,
-    /// V: circulation forces, +V b on a and -V a on b; None when zero.
+    /// V: circulation forces, +V b on a and -V a on b (symmetric); None when zero.
     pub circulation: Option<Square>,
     pub gyroscopic: Square,
     /// P = Q diag(lambda) Q^T: the gyroscopic coupling integrated exactly (see the integrator).
     pub gyroscopic_vectors: Square,
+    /// Q^T, so that Q x too runs along rows.
+    pub gyroscopic_vectors_t: Square,
     pub gyroscopic_values: Vec<f64>,
     pub imbalance: [Vec<f64>; 2],
     pub lateral_weight: Vec<f64>,
@@ -321,10 +364,11 @@ impl Plant {
             modal_mass: model.modal_mass,
             omega: model.omega.clone(),
             support_return,
-            coupling: coupling.nonzero(),
-            circulation: Square::from_mat(&model.circulation).nonzero(),
+            coupling: coupling.symmetrized().nonzero(),
+            circulation: Square::from_mat(&model.circulation).symmetrized().nonzero(),
             gyroscopic: Square::from_mat(&model.gyroscopic),
             gyroscopic_vectors: Square::from_mat(&gyro.U().to_owned()),
+            gyroscopic_vectors_t: Square::from_mat(&gyro.U().to_owned()).transposed(),
             gyroscopic_values: (0..k).map(|i| gyro.S()[i]).collect(),
             imbalance: model.imbalance.clone(),
             lateral_weight: model.lateral_weight.clone(),
@@ -343,8 +387,8 @@ impl Plant {
                     name: j.name.clone(),
                     rotational_stiffness: j.rotational_stiffness,
                     translational_stiffness: j.translational_stiffness,
-                    rotational: Square::from_mat(&j.rotational),
-                    translational: Square::from_mat(&j.translational),
+                    rotational: Square::from_mat(&j.rotational).symmetrized(),
+                    translational: Square::from_mat(&j.translational).symmetrized(),
                 })
                 .collect(),
             inner_damping: inner_damping::InnerDamping::new(machine, model.modal_mass, &model.omega),
