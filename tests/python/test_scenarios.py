@@ -184,14 +184,17 @@ def test_rsm_generator_imbalance_change_superposes_and_is_strongest_at_amb1(tmp_
     """The 1x response is linear in the imbalance: X(generator x2) - X(one-sided) = X(generator
     alone), which bounds each AMB's change, |ratio - 1| <= |X(gen alone)| / |X(one-sided)|.
     AMB1, at the generator's free end, carries almost only the generator's imbalance, so doubling
-    it raises AMB1 most; the turbocompressor's AMBs get the generator's share through the clutch."""
-    s = run_scenario("rsm-imbalance", machine=EXAMPLES["rsm"], out=tmp_path / "imb", quick=True, progress=False)
+    it raises AMB1 most; the turbocompressor's AMBs get the generator's share through the clutch.
+    Averaged amplifiers: the switching ones' current band (+/-0.1 A, +/-60 N) would leave a few
+    tenths of a um of noise on a 0.3 s lock-in. What is left is the magnets' nonlinearity, whose
+    1x share is of the order of (Y / S0)^2 ~ 3e-4 at these 7 um orbits: 1% bounds it."""
+    s = run_scenario("rsm-imbalance", machine=EXAMPLES["rsm"], out=tmp_path / "imb", quick=True, progress=False,
+                     amplifier="averaged")
     amp, ph = s["amplitudes_1x_um"], s["phase_1x_deg"]
     x = {c: {n: amp[c][n] * np.exp(1j * np.radians(ph[c][n])) for n in amp[c]} for c in amp}
     one, two, alone = x["one-sided imbalance"], x["generator imbalance x2"], x["generator imbalance alone"]
     for n in one:
-        # Switching amplifiers: their current band (+/-0.1 A, +/-60 N) leaves ~0.1 um on a 0.3 s lock-in.
-        assert abs(two[n] - one[n] - alone[n]) < 0.3, (n, two[n], one[n], alone[n])
+        assert abs(two[n] - one[n] - alone[n]) < 0.01 * abs(one[n]), (n, two[n], one[n], alone[n])
         ratio = abs(two[n]) / abs(one[n])
         assert abs(ratio - 1) <= abs(alone[n]) / abs(one[n]) + 0.05, n
     ratio = s["ratio_to_one_sided"]["generator imbalance x2"]

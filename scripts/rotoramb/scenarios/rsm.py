@@ -180,7 +180,8 @@ def superposition_residual(one_sided: dict, doubled: dict, alone: dict) -> dict[
     return {k: abs(doubled[k] - one_sided[k] - alone[k]) / abs(alone[k]) for k in alone}
 
 
-def run_imbalance(ctx: Context) -> dict:
+def run_imbalance(ctx: Context, amplifier: str = "switching") -> dict:
+    """Table 1; amplifier: "switching" (the paper's) or "averaged" (deterministic, for checks)."""
     m0 = Machine(ctx.machine)
     T = 0.6 if ctx.quick else 1.5
     settle = 0.3 if ctx.quick else 0.5
@@ -190,7 +191,7 @@ def run_imbalance(ctx: Context) -> dict:
     for case, (label, lo, hi, factor) in imbalance_cases(m0).items():
         path = _case_machine(ctx, m0, label, lo, hi, factor)
         files[case] = path.name
-        m, res = _steady(ctx, path, f"rsm-imbalance: {case}", T)
+        m, res = _steady(ctx, path, f"rsm-imbalance: {case}", T, params={"amplifier.averaged": amplifier == "averaged"})
         phasors[case] = _one_x(m, res, settle, T)
     table = {c: {n: abs(x) * 1e6 for n, x in ph.items()} for c, ph in phasors.items()}
     ratio = {c: {n: table[c][n] / table["one-sided imbalance"][n] for n in names} for c in table}
