@@ -27,8 +27,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Print the table of the kept modes and the critical speeds; with --out, write modes.csv,
-    /// campbell.csv and critical_speeds.csv.
+    /// Print the table of the kept modes and the critical speeds; with --out, write modes.csv
+    /// (with the strain-energy share of each elastic connection), mode_shapes.csv, campbell.csv
+    /// and critical_speeds.csv.
     Modes {
         machine: PathBuf,
         #[arg(long)]

@@ -3,7 +3,7 @@
 
 use machine::Machine;
 use rotor_model::campbell::{campbell, critical_speeds, CampbellPoint, CriticalSpeed};
-use rotor_model::report::{mode_summaries, ModeSummary};
+use rotor_model::report::{mode_shapes, mode_summaries, ModeSummary};
 use rotor_model::ModalModel;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -62,10 +62,12 @@ pub fn run(machine_path: &Path, out: Option<&Path>, speeds: Option<SpeedRange>) 
     print!("{}", report(&machine, &fe, &summaries, &critical));
     if let Some(dir) = out {
         std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        write(dir, "modes.csv", &modes_csv(&summaries))?;
+        let joint_names: Vec<&str> = fe.joints.iter().map(|j| j.name.as_str()).collect();
+        write(dir, "modes.csv", &modes_csv(&summaries, &joint_names))?;
+        write(dir, "mode_shapes.csv", &mode_shapes_csv(&mode_shapes(&fe, &basis)))?;
         write(dir, "campbell.csv", &campbell_csv(&diagram))?;
         write(dir, "critical_speeds.csv", &critical_csv(&critical))?;
-        println!("wrote modes.csv, campbell.csv and critical_speeds.csv to {}", dir.display());
+        println!("wrote modes.csv, mode_shapes.csv, campbell.csv and critical_speeds.csv to {}", dir.display());
     }
     Ok(())
 }
@@ -129,14 +131,41 @@ fn report(machine: &Machine, fe: &rotor_model::FeModel, modes: &[ModeSummary], c
     s
 }
 
-fn modes_csv(modes: &[ModeSummary]) -> String {
-    let mut s = String::from("mode,frequency_hz,omega_rad_s,modal_mass_ratio,strain_shaft,strain_supports,strain_joints,static_mode\n");
+/// One row per mode; the last columns are the strain-energy share of each elastic connection.
+fn modes_csv(modes: &[ModeSummary], joint_names: &[&str]) -> String {
+    let mut s = String::from("mode,frequency_hz,omega_rad_s,modal_mass_ratio,strain_shaft,strain_supports,strain_joints,static_mode");
+    for name in joint_names {
+        let _ = write!(s, ",strain_joint_{name}");
+    }
+    s.push('\n');
     for m in modes {
-        let _ = writeln!(
+        let _ = write!(
             s,
             "{},{:.10e},{:.10e},{:.12},{:.6},{:.6},{:.6},{}",
             m.index, m.frequency_hz, m.omega, m.modal_mass_ratio, m.strain_in_shaft, m.strain_in_supports, m.strain_in_joints, m.static_mode
         );
+        for share in &m.strain_in_each_joint {
+            let _ = write!(s, ",{share:.6}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// One row per FE node: x, then the displacement and rotation of every mode shape.
+fn mode_shapes_csv(shapes: &[(f64, Vec<[f64; 2]>)]) -> String {
+    let modes = shapes.first().map_or(0, |(_, m)| m.len());
+    let mut s = String::from("x_m");
+    for k in 1..=modes {
+        let _ = write!(s, ",mode_{k}_displacement,mode_{k}_rotation");
+    }
+    s.push('\n');
+    for (x, values) in shapes {
+        let _ = write!(s, "{x:.10e}");
+        for [u, theta] in values {
+            let _ = write!(s, ",{u:.10e},{theta:.10e}");
+        }
+        s.push('\n');
     }
     s
 }

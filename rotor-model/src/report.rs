@@ -18,12 +18,26 @@ pub struct ModeSummary {
     pub strain_in_shaft: f64,
     pub strain_in_supports: f64,
     pub strain_in_joints: f64,
+    /// The share of each elastic connection (in the order of `FeModel::joints`; they sum to
+    /// `strain_in_joints`).
+    pub strain_in_each_joint: Vec<f64>,
     /// Section with the largest kinetic energy, and its share.
     pub kinetic_section: usize,
     pub kinetic_share: f64,
     /// Whether this basis vector came from the static deformation modes (their Ritz frequencies lie
     /// above the kept eigenmodes, being M-orthogonal to them, so they sort last).
     pub static_mode: bool,
+}
+
+/// The mode shapes at the FE nodes: per node its position x (m) and, per basis vector, the
+/// lateral displacement and rotation of the m0-normalised shape (m and rad per unit modal
+/// coordinate).
+pub fn mode_shapes(fe: &FeModel, basis: &ModalBasis) -> Vec<(f64, Vec<[f64; 2]>)> {
+    fe.nodes
+        .iter()
+        .enumerate()
+        .map(|(n, &x)| (x, (0..basis.len()).map(|k| [basis.shapes[(2 * n, k)], basis.shapes[(2 * n + 1, k)]]).collect()))
+        .collect()
 }
 
 /// The report of every basis vector.
@@ -45,14 +59,15 @@ fn summarise(fe: &FeModel, basis: &ModalBasis, sections: usize, k: usize) -> Mod
         kinetic[e.section] += 0.5 * quadratic(&e.beam.mass(), &d);
     }
     let supports: f64 = fe.amb_nodes.iter().zip(&fe.support_stiffness).map(|(&n, c)| 0.5 * c * phi[2 * n].powi(2)).sum();
-    let joints: f64 = fe
+    let each_joint: Vec<f64> = fe
         .joints
         .iter()
         .map(|j| {
             0.5 * j.translational_stiffness * (phi[2 * j.left] - phi[2 * j.right]).powi(2)
                 + 0.5 * j.rotational_stiffness * (phi[2 * j.left + 1] - phi[2 * j.right + 1]).powi(2)
         })
-        .sum();
+        .collect();
+    let joints: f64 = each_joint.iter().sum();
     let total_strain = shaft + supports + joints;
     let share = |v: f64| if total_strain > 1e-300 { (v / total_strain).max(0.0) } else { 0.0 };
     let total_kinetic: f64 = kinetic.iter().sum();
@@ -69,6 +84,7 @@ fn summarise(fe: &FeModel, basis: &ModalBasis, sections: usize, k: usize) -> Mod
         strain_in_shaft: share(shaft),
         strain_in_supports: share(supports),
         strain_in_joints: share(joints),
+        strain_in_each_joint: each_joint.iter().map(|&e| share(e)).collect(),
         kinetic_section,
         kinetic_share: if total_kinetic > 0.0 { most / total_kinetic } else { 0.0 },
         static_mode: k >= basis.eigenmodes,
