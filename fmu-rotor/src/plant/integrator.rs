@@ -52,6 +52,13 @@ pub struct Work {
     pub(super) magnet_end: Vec<f64>,
     pub(super) sensor_start: Vec<f64>,
     pub(super) sensor_end: Vec<f64>,
+    /// Displacements (y, z) of every section of `Plant::section_rows_t` at the start and the end.
+    section_start: [Vec<f64>; 2],
+    section_end: [Vec<f64>; 2],
+    /// The coupling forces (E - G) a and (E - G) b, and the positions they were computed at (they
+    /// hold from one step's end to the next step's start, where the rotor has not moved).
+    coupling_at: [Vec<f64>; 2],
+    coupling_force: [Vec<f64>; 2],
     /// The linear flows' trigonometric factors of the last step length, per configuration and plane.
     flow_cache: Vec<[FlowCache; 2]>,
     /// The gyroscopic turn's factors for the last turn angle (2 omega h / m0).
@@ -98,6 +105,10 @@ impl Work {
             magnet_end: vec![0.0; magnets],
             sensor_start: vec![0.0; channels],
             sensor_end: vec![0.0; channels],
+            section_start: [Vec::new(), Vec::new()],
+            section_end: [Vec::new(), Vec::new()],
+            coupling_at: [vec![f64::NAN; modes], vec![f64::NAN; modes]],
+            coupling_force: [vec![0.0; modes], vec![0.0; modes]],
             flow_cache: Vec::new(),
             gyro_angle: f64::NAN,
             gyro_sin: vec![0.0; modes],
@@ -114,6 +125,9 @@ impl Work {
     /// Sizes the caches for the plant's configurations (after [`Work::restored`]).
     pub fn prepare(&mut self, p: &Plant) {
         self.flow_cache.resize_with(p.flows.len(), || [FlowCache::with_modes(p.modes), FlowCache::with_modes(p.modes)]);
+        for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
+            v.resize(p.section_count(), 0.0);
+        }
     }
 
     pub fn new(p: &Plant) -> Work {
@@ -190,7 +204,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
             let parts = contact_refinement(p, s, h);
             for _ in 0..parts {
                 step(p, s, inp, tun, ramp, h / parts as f64, w);
-                check_state(p, s)?;
+                check_state(p, s, w)?;
             }
         }
         s.time = span_end;
@@ -224,13 +238,13 @@ fn contact_refinement(p: &Plant, s: &State, h: f64) -> usize {
     parts.clamp(1, 1000)
 }
 
-fn check_state(p: &Plant, s: &State) -> Result<(), StepFailure> {
+fn check_state(p: &Plant, s: &State, w: &Work) -> Result<(), StepFailure> {
     let finite = s.a.iter().chain(&s.b).chain(&s.va).chain(&s.vb).chain(&s.flux).all(|v| v.is_finite()) && s.speed.is_finite();
     if !finite {
         return Err(StepFailure { time: s.time, message: "the rotor state is no longer finite (a diverging simulation)".into() });
     }
-    for b in &p.radial {
-        let [y, z] = p.displacement(&b.row, s);
+    for (i, b) in p.radial.iter().enumerate() {
+        let (y, z) = (w.section_end[0][i], w.section_end[1][i]);
         let gap = b.magnet.s0 * (1.0 - super::magnet::MIN_GAP_FRACTION);
         if y.abs() >= gap || z.abs() >= gap {
             return Err(StepFailure {
@@ -280,27 +294,24 @@ pub enum Hold {
     End,
 }
 
-/// Displacements towards every magnet and at every sensor channel, before or after the drift.
+/// Displacements of every section, towards every magnet and at every sensor channel, before or
+/// after the drift.
 fn record_displacements(p: &Plant, s: &State, start: bool, w: &mut Work) {
-    let (magnets, sensors) = if start { (&mut w.magnet_start, &mut w.sensor_start) } else { (&mut w.magnet_end, &mut w.sensor_end) };
+    let (magnets, sensors, [y, z]) =
+        if start { (&mut w.magnet_start, &mut w.sensor_start, &mut w.section_start) } else { (&mut w.magnet_end, &mut w.sensor_end, &mut w.section_end) };
+    p.section_displacements(s, y, z);
+    let n = p.radial.len();
     // The two magnets of an axis see the same displacement with opposite signs (gap_displacement).
-    for (i, b) in p.radial.iter().enumerate() {
-        let [y, z] = p.displacement(&b.row, s);
-        magnets[4 * i..4 * i + 4].copy_from_slice(&[y, -y, z, -z]);
+    for i in 0..n {
+        magnets[4 * i..4 * i + 4].copy_from_slice(&[y[i], -y[i], z[i], -z[i]]);
+        sensors[2 * i] = y[n + i];
+        sensors[2 * i + 1] = z[n + i];
     }
-    let n_radial = 4 * p.radial.len();
+    let n_radial = 4 * n;
     for (j, x) in s.axial.iter().enumerate() {
         magnets[n_radial + 2 * j] = x[0];
         magnets[n_radial + 2 * j + 1] = -x[0];
-    }
-    for (i, sensor) in p.sensors.iter().enumerate() {
-        let y = p.displacement(&sensor.row, s);
-        sensors[2 * i] = y[0];
-        sensors[2 * i + 1] = y[1];
-    }
-    let n = 2 * p.radial.len();
-    for (j, x) in s.axial.iter().enumerate() {
-        sensors[n + j] = x[0];
+        sensors[2 * n + j] = x[0];
     }
 }
 
@@ -441,7 +452,7 @@ enum MagnetForces {
 #[allow(clippy::too_many_arguments)]
 fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, magnets: MagnetForces, at: Hold, w: &mut Work) -> f64 {
     radial_bearing_forces(p, s, tun, magnets, at, w);
-    let friction_torque = retainer_forces(p, s, w);
+    let friction_torque = retainer_forces(p, s, at, w);
     axial_forces(p, s, magnets, w);
     w.spin_acceleration = match ramp {
         Some(r) => r.acceleration(),
@@ -490,11 +501,13 @@ fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, magnets: MagnetFo
     }
 }
 
-/// Retainer contacts; returns the friction torque about +x.
-fn retainer_forces(p: &Plant, s: &mut State, w: &mut Work) -> f64 {
+/// Retainer contacts at the recorded positions `at`; returns the friction torque about +x.
+fn retainer_forces(p: &Plant, s: &mut State, at: Hold, w: &mut Work) -> f64 {
     let mut torque = 0.0;
+    let first = 2 * p.radial.len();
     for (j, (row, retainer)) in p.retainers.iter().enumerate() {
-        let u = p.displacement(row, s);
+        let [y, z] = if at == Hold::Start { &w.section_start } else { &w.section_end };
+        let u = [y[first + j], z[first + j]];
         let c = if retainer.touches(u) { retainer.contact(u, p.velocity(row, s), s.speed) } else { Contact::default() };
         let touching = c.normal > 0.0;
         if touching && !s.in_contact[j] {
@@ -518,7 +531,7 @@ fn retainer_forces(p: &Plant, s: &mut State, w: &mut Work) -> f64 {
 fn rotor_forces(p: &Plant, s: &State, inp: &Inputs, tun: &Tunables, w: &mut Work) {
     let omega = s.speed;
     if let Some(coupling) = &p.coupling {
-        coupling.symmetric_mul_add2([1.0, 1.0], &s.a, &s.b, &mut w.ga, &mut w.gb);
+        add_coupling(coupling, s, w);
     }
     if let Some(circulation) = &p.circulation {
         circulation.symmetric_mul_add2([1.0, -1.0], &s.b, &s.a, &mut w.ga, &mut w.gb);
@@ -550,6 +563,23 @@ fn rotor_forces(p: &Plant, s: &State, inp: &Inputs, tun: &Tunables, w: &mut Work
             w.ga[k] += row[k] * force[0];
             w.gb[k] += row[k] * force[1];
         }
+    }
+}
+
+/// Adds (E - G) a and (E - G) b, recomputed only when the positions changed since the last time.
+fn add_coupling(coupling: &super::Square, s: &State, w: &mut Work) {
+    let [at_a, at_b] = &mut w.coupling_at;
+    let [force_a, force_b] = &mut w.coupling_force;
+    if at_a != &s.a || at_b != &s.b {
+        force_a.fill(0.0);
+        force_b.fill(0.0);
+        coupling.symmetric_mul_add2([1.0, 1.0], &s.a, &s.b, force_a, force_b);
+        at_a.copy_from_slice(&s.a);
+        at_b.copy_from_slice(&s.b);
+    }
+    for ((ga, gb), (fa, fb)) in w.ga.iter_mut().zip(w.gb.iter_mut()).zip(force_a.iter().zip(force_b.iter())) {
+        *ga += fa;
+        *gb += fb;
     }
 }
 

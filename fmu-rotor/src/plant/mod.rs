@@ -218,6 +218,10 @@ pub struct Plant {
     /// Contact frequency sqrt(C sum_k h_k^2 / m0) of every retainer (rad/s): the stiffness of the
     /// contact against the modal flexibility at its section.
     pub contact_frequency: Vec<f64>,
+    /// The modal rows of every section the integrator reads (radial AMBs, their sensors, the
+    /// retainers, in that order), transposed: K rows of [`Plant::section_count`] values, so that
+    /// all their displacements come from one pass over the modal coordinates.
+    pub section_rows_t: Vec<f64>,
     /// The magnets of every bearing (indices into the magnet order).
     pub magnets_of_bearing: Vec<std::ops::Range<usize>>,
     /// The axis failure times, ascending: configuration e holds from epochs[e - 1] to epochs[e].
@@ -400,6 +404,7 @@ impl Plant {
                 .map(|(r, row)| (r.contact_stiffness * row.iter().map(|h| h * h).sum::<f64>() / model.modal_mass).sqrt())
                 .collect(),
             magnets_of_bearing: Vec::new(),
+            section_rows_t: Vec::new(),
             epochs: Vec::new(),
             flows: Vec::new(),
             settings,
@@ -409,6 +414,7 @@ impl Plant {
         plant.epochs.dedup();
         plant.flows = (0..=plant.epochs.len()).map(|e| [0, 1].map(|plane| plant.linear_flow(e, plane))).collect();
         plant.clocks = plant.clock_periods();
+        plant.section_rows_t = plant.transposed_section_rows();
         let n = 4 * plant.radial.len();
         plant.magnets_of_bearing = (0..plant.radial.len()).map(|b| 4 * b..4 * b + 4).chain((0..plant.axial.len()).map(|j| n + 2 * j..n + 2 * j + 2)).collect();
         plant
@@ -449,6 +455,38 @@ impl Plant {
             }
         }
         linear_flow::LinearFlow::new(&self.omega, self.modal_mass, &extra)
+    }
+
+    /// How many sections [`Plant::section_rows_t`] holds.
+    pub fn section_count(&self) -> usize {
+        2 * self.radial.len() + self.retainers.len()
+    }
+
+    fn transposed_section_rows(&self) -> Vec<f64> {
+        let rows: Vec<&Vec<f64>> = self
+            .radial
+            .iter()
+            .map(|b| &b.row)
+            .chain(self.sensors.iter().map(|s| &s.row))
+            .chain(self.retainers.iter().map(|(row, _)| row))
+            .collect();
+        (0..self.modes).flat_map(|k| rows.iter().map(move |row| row[k])).collect()
+    }
+
+    /// The displacements (y, z) of every section of [`Plant::section_rows_t`] into `y`, `z`.
+    pub fn section_displacements(&self, s: &State, y: &mut [f64], z: &mut [f64]) {
+        y.fill(0.0);
+        z.fill(0.0);
+        let n = self.section_count();
+        if n == 0 {
+            return;
+        }
+        for ((row, &a), &b) in self.section_rows_t.chunks_exact(n).zip(&s.a).zip(&s.b) {
+            for ((yj, zj), h) in y.iter_mut().zip(z.iter_mut()).zip(row) {
+                *yj += a * h;
+                *zj += b * h;
+            }
+        }
     }
 
     /// The magnets of bearing `bearing` (radial bearings first, then axial).
