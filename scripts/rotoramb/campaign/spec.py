@@ -1,0 +1,328 @@
+"""The campaign spec (TOML) and its expansion into run-in groups and cases.
+
+A spec names the machine, the operating points (speeds and constant inputs such as a base
+acceleration, each a list: their product is the grid), the faults with their targets and
+severities, and the signature settings (docs/campaign.md has the format). Every operating point
+gets a healthy case. Each fault case's variables are split by the FMUs' model descriptions:
+
+- tunable parameters and inputs are injected at the branch point (after the run-in);
+- fixed parameters (e.g. `<b>.<ax>.fault.no_force` and its `t_fail`) can only be set before
+  initialisation, so they join the run-in's start values: cases with the same operating point and
+  the same fixed values share one run-in (a *group*); most faults need none and share the
+  operating point's healthy run-in.
+
+Case and group ids are hashes of everything that determines their result (the FMUs' contents, the
+settings, the values), so a resumed or edited campaign reuses exactly the results that still hold.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import tomllib
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from fmpy import read_model_description
+
+FAULT_KINDS = ("imbalance", "sensor_bias", "gain_change", "weakened", "axis_failure", "set")
+
+
+class SpecError(ValueError):
+    """The spec is malformed; the message says where."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Signature settings shared by every case."""
+
+    amplifier: str = "averaged"
+    run_in: float = 0.7
+    """Healthy run-in from t = 0 (s): the branch point."""
+    duration: float = 0.8
+    """Run after the branch point (s)."""
+    settle: float = 0.2
+    """Time after the branch point left out of the spectra (s)."""
+    step: float | None = None
+    """Communication step (s); default: the FMUs' DefaultExperiment step."""
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    """Start values for every run."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    path: Path
+    machine: Path
+    settings: Settings
+    speeds_rpm: tuple[float, ...]
+    inputs: Mapping[str, tuple[float, ...]]
+    faults: tuple[Mapping[str, Any], ...]
+
+
+@dataclass(frozen=True)
+class Group:
+    """One run-in: an operating point with its fixed start values."""
+
+    id: str
+    op: str
+    start_values: Mapping[str, Any]
+    n_run_in: int
+    step: float
+
+
+@dataclass(frozen=True)
+class Case:
+    """One co-simulation: its group's run-in, then `inject` set at the branch point and
+    `n_case` steps, analysed with `settle` (s) after the branch point left out."""
+
+    id: str
+    index: int
+    group: Group
+    op: str
+    params: Mapping[str, Any]
+    """The table's parameter columns: speed_rpm, the inputs, fault, kind, target, severity."""
+    inject: Mapping[str, Any]
+    n_case: int
+    settle: float
+    omega: float
+
+    @property
+    def start_values(self) -> Mapping[str, Any]:
+        return self.group.start_values
+
+
+@dataclass(frozen=True)
+class Plan:
+    spec: Spec
+    groups: tuple[Group, ...]
+    cases: tuple[Case, ...]
+    guids: tuple[str, str]
+
+    def groups_in_use(self, cases) -> list[Group]:
+        ids = {c.group.id for c in cases}
+        return [g for g in self.groups if g.id in ids]
+
+    def report_case_ids(self) -> list[str]:
+        """The cases whose spectra and orbits the report shows: at the first operating point,
+        the healthy case and, per fault and target, the most severe one."""
+        first = self.cases[0].op
+        best: dict[tuple, Case] = {}
+        for c in self.cases:
+            if c.op != first:
+                continue
+            key = (c.params["fault"], c.params["target"])
+            if key not in best or abs(c.params["severity"]) > abs(best[key].params["severity"]):
+                best[key] = c
+        return [c.id for c in best.values()]
+
+
+def load_spec(path: str | os.PathLike) -> Spec:
+    path = Path(path).resolve()
+    try:
+        with open(path, "rb") as f:
+            raw = tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise SpecError(f"{path}: {e}") from e
+    for key in ("name", "machine"):
+        if key not in raw:
+            raise SpecError(f"{path}: missing `{key}`")
+    machine = (path.parent / raw["machine"]).resolve()
+    if not machine.is_file():
+        raise SpecError(f"{path}: no machine file {machine}")
+    speeds, inputs = _operating(path, raw.get("operating", {}))
+    return Spec(raw["name"], path, machine, _settings(path, raw.get("signature", {})), speeds, inputs,
+                _faults(path, raw.get("fault", [])))
+
+
+def _settings(path: Path, sig: Mapping) -> Settings:
+    unknown = set(sig) - {"amplifier", "run_in", "duration", "settle", "step", "parameters"}
+    if unknown:
+        raise SpecError(f"{path}: unknown [signature] keys {sorted(unknown)}")
+    settings = Settings(**sig)
+    if settings.amplifier not in ("averaged", "switching"):
+        raise SpecError(f"{path}: amplifier must be 'averaged' or 'switching', got {settings.amplifier!r}")
+    if not 0 <= settings.settle < settings.duration:
+        raise SpecError(f"{path}: need 0 <= settle < duration")
+    return settings
+
+
+def _operating(path: Path, op: Mapping) -> tuple[tuple[float, ...], dict[str, tuple[float, ...]]]:
+    speeds = tuple(float(s) for s in _as_list(op.get("speed_rpm", [])))
+    if not speeds:
+        raise SpecError(f"{path}: [operating] speed_rpm lists no speed")
+    return speeds, {k: tuple(float(x) for x in _as_list(v)) for k, v in op.get("inputs", {}).items()}
+
+
+def _faults(path: Path, faults: list) -> tuple[Mapping[str, Any], ...]:
+    for i, fault in enumerate(faults):
+        if fault.get("kind") not in FAULT_KINDS:
+            raise SpecError(f"{path}: fault {i + 1}: kind must be one of {FAULT_KINDS}, got {fault.get('kind')!r}")
+    return tuple(faults)
+
+
+def _as_list(v) -> list:
+    return list(v) if isinstance(v, (list, tuple)) else [v]
+
+
+def fmu_fingerprint(fmu: str | os.PathLike) -> str:
+    """A hash of the FMU's files (names and contents, not the archive's dates): it changes with
+    the binaries, where the GUID (machine file, model identifier, version) may not."""
+    h = hashlib.sha256()
+    with zipfile.ZipFile(fmu) as z:
+        for name in sorted(z.namelist()):
+            h.update(name.encode() + b"\0")
+            with z.open(name) as f:
+                for chunk in iter(lambda: f.read(1 << 20), b""):
+                    h.update(chunk)
+    return h.hexdigest()[:16]
+
+
+def digest(obj: Any) -> str:
+    """A short stable hash of a JSON-able value."""
+    text = json.dumps(obj, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class _Variables:
+    """The two FMUs' variables: variability and start values, for the split and the defaults."""
+
+    def __init__(self, fmus: tuple[Path, Path]):
+        self.md = [read_model_description(str(p)) for p in fmus]
+        self.by_fmu = [{v.name: v for v in md.modelVariables} for md in self.md]
+
+    def owners(self, name: str) -> list:
+        return [vs[name] for vs in self.by_fmu if name in vs]
+
+    def is_fixed(self, name: str) -> bool:
+        """A parameter that no FMU can change after initialisation. A name that is tunable on one
+        FMU is injected there only (the controller's Boolean `<ax>.fault.sensor_bias` beside the
+        rotor's tunable offset of the same name stays off). An unknown name counts as tunable:
+        its case fails, with the FMU's message, where it is set."""
+        owners = self.owners(name)
+        return bool(owners) and not any(_tunable(v) for v in owners)
+
+    def start(self, name: str) -> float:
+        for v in self.owners(name):
+            if v.start is not None:
+                return float(v.start)
+        raise SpecError(f"no FMU has a start value for {name!r}")
+
+    def step(self) -> float:
+        steps = [md.defaultExperiment.stepSize for md in self.md if md.defaultExperiment and md.defaultExperiment.stepSize]
+        if not steps:
+            raise SpecError("no step in the spec and no DefaultExperiment stepSize in the FMUs")
+        return min(float(s) for s in steps)
+
+
+def _tunable(v) -> bool:
+    return v.causality == "input" or v.variability == "tunable"
+
+
+def fault_variants(fault: Mapping[str, Any], vars_: _Variables, t_branch: float) -> list[tuple[dict, dict]]:
+    """[(table columns, {variable: value})] for one [[fault]] entry: one per target and severity."""
+    kind = fault["kind"]
+    targets = _as_list(fault.get("targets", [None]))
+    severities = _as_list(fault.get("severity", [1.0 if kind == "axis_failure" else None]))
+    out = []
+    for target, sev in itertools.product(targets, severities):
+        if sev is None:
+            raise SpecError(f"fault {kind}: no severity given")
+        values = _fault_values(kind, fault, target, sev, vars_, t_branch)
+        label = fault.get("name", kind)
+        cols = {"fault": label, "kind": kind, "target": target or "", "severity": float(sev)}
+        out.append((cols, values))
+    return out
+
+
+def _fault_values(kind: str, fault: Mapping, target: str | None, sev: float, vars_: _Variables, t_branch: float) -> dict:
+    if kind == "imbalance":
+        return {"imbalance.scale": float(sev)}
+    if kind == "sensor_bias":
+        return {f"{_need(target, kind)}.fault.sensor_bias": float(sev)}
+    if kind == "weakened":
+        return {f"{_need(target, kind)}.{fault.get('stiffness', 'rotational_stiffness')}": float(sev)}
+    if kind == "gain_change":
+        gain = fault.get("gain", "B_dif")
+        axes = _as_list(fault.get("axes", ["y", "z"]))
+        names = [f"{_need(target, kind)}.{ax}.{gain}" for ax in axes]
+        return {n: float(sev) * vars_.start(n) for n in names}
+    if kind == "axis_failure":
+        ax = _need(target, kind)
+        return {f"{ax}.fault.no_force": True, f"{ax}.fault.t_fail": t_branch + float(fault.get("delay", 0.0))}
+    variables = _as_list(fault.get("variables", []))
+    if not variables:
+        raise SpecError("fault set: no `variables`")
+    return {n: float(sev) for n in variables}
+
+
+def _need(target: str | None, kind: str) -> str:
+    if not target:
+        raise SpecError(f"fault {kind}: needs `targets`")
+    return target
+
+
+def whole_steps(seconds: float, h: float, what: str) -> int:
+    n = int(round(seconds / h))
+    if n < 1 or abs(n * h - seconds) > 1e-9 * max(1.0, seconds):
+        raise SpecError(f"{what} = {seconds} s is not a whole number of steps {h} s")
+    return n
+
+
+def expand(spec: Spec, fmus: tuple[Path, Path]) -> Plan:
+    """The groups and cases of the spec, in table order: per operating point the healthy case,
+    then each fault entry's targets and severities."""
+    vars_ = _Variables(fmus)
+    s = spec.settings
+    h = float(s.step) if s.step else vars_.step()
+    n_run_in = whole_steps(s.run_in, h, "run_in")
+    n_case = whole_steps(s.duration, h, "duration")
+    guids = (vars_.md[0].guid, vars_.md[1].guid)
+    base_key = {"models": [fmu_fingerprint(p) for p in fmus], "amplifier": s.amplifier, "step": h,
+                "n_run_in": n_run_in, "parameters": dict(s.parameters)}
+    variants = _variants(spec, vars_, n_run_in * h)
+    groups: dict[str, Group] = {}
+    cases: list[Case] = []
+    for speed, op_inputs in _operating_points(spec):
+        omega = speed * math.pi / 30.0
+        op = digest({"speed_rpm": speed, **op_inputs})
+        base = {"amplifier.averaged": s.amplifier == "averaged", "spin.prescribed": True,
+                "spin.initial_speed": omega, "drive.speed": omega, **dict(s.parameters), **op_inputs}
+        for cols, values in variants:
+            fixed = {k: v for k, v in values.items() if vars_.is_fixed(k)}
+            inject = {k: v for k, v in values.items() if k not in fixed}
+            start = {**base, **fixed}
+            gid = digest({**base_key, "start": start})
+            group = groups.setdefault(gid, Group(gid, op, start, n_run_in, h))
+            cid = digest({"group": gid, "inject": inject, "n_case": n_case, "settle": s.settle})
+            params = {"speed_rpm": speed, **op_inputs, **cols}
+            cases.append(Case(cid, len(cases), group, op, params, inject, n_case, float(s.settle), omega))
+    _check_unique(spec, cases)
+    return Plan(spec, tuple(groups.values()), tuple(cases), guids)
+
+
+def _variants(spec: Spec, vars_: _Variables, t_branch: float) -> list[tuple[dict, dict]]:
+    """(table columns, values) of the healthy case and of every fault variant."""
+    out = [({"fault": "healthy", "kind": "healthy", "target": "", "severity": 0.0}, {})]
+    for fault in spec.faults:
+        out += fault_variants(fault, vars_, t_branch)
+    return out
+
+
+def _operating_points(spec: Spec):
+    """(speed in rpm, {input: level}) over the grid, speeds outermost."""
+    names = list(spec.inputs)
+    for speed, *levels in itertools.product(spec.speeds_rpm, *(spec.inputs[n] for n in names)):
+        yield speed, dict(zip(names, levels))
+
+
+def _check_unique(spec: Spec, cases: list[Case]) -> None:
+    ids = [c.id for c in cases]
+    if len(set(ids)) != len(ids):
+        dup = sorted({c.params["fault"] for c in cases if ids.count(c.id) > 1})
+        raise SpecError(f"{spec.path}: the spec lists the same case twice ({', '.join(dup)})")

@@ -1,0 +1,258 @@
+"""Signature campaigns (rotoramb.campaign, scripts/campaign), each checked against a result that
+does not come from the campaign machinery:
+
+- a small campaign on a LocalCluster of 2 single-threaded worker processes, branched from saved
+  FMU states, equals bit for bit the same cases run one by one in this process from t = 0 through
+  the same run-in (no Dask, no saved state);
+- a case with an invalid value (a sensor bias of 2 m, outside the FMU's range of +-1 m) is
+  recorded as failed with the FMU's message and the others finish;
+- killed (SIGKILL of the whole process group), then losing a worker process and interrupted
+  (SIGINT, as Ctrl-C) mid-way, the campaign resumes without redoing finished cases or run-ins and
+  ends with the same table as the uninterrupted run;
+- the HTML report, rendered by headless Chromium, has every image decoded (a script in the page
+  checks naturalWidth) and the screenshot shows the figures' line colours;
+- the large example spec expands to the number of cases and run-in groups its lists give.
+"""
+
+import math
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from conftest import ROOT, exported
+from rotoramb.campaign import Options, expand, load_spec, run_campaign
+from rotoramb.campaign import tasks
+from rotoramb.campaign.report import FAULT_COLOUR, HEALTHY_COLOUR
+from rotoramb.campaign.spec import Plan
+from rotoramb.campaign.store import Journal
+
+SMALL = ROOT / "examples" / "campaigns" / "test-stand-small.toml"
+LARGE = ROOT / "examples" / "campaigns" / "test-stand-210.toml"
+CAMPAIGN = ROOT / "scripts" / "campaign"
+INVALID = """
+[[fault]]
+name = "invalid bias"
+kind = "set"
+variables = ["upper.z.fault.sensor_bias"]
+severity = [2.0]     # m: outside the rotor FMU's range [-1, 1] m
+"""
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def small_spec(folder: Path) -> Path:
+    """The small example spec with the machine as an absolute path, plus the invalid case."""
+    text = SMALL.read_text().replace('"../test-stand.toml"', f'"{ROOT / "examples" / "test-stand.toml"}"')
+    path = folder / "small.toml"
+    path.write_text(text + INVALID)
+    return path
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """The small campaign run once, uninterrupted, on LocalCluster(n_workers=2, threads_per_worker=1,
+    processes=True): (spec path, outcome, table, plan)."""
+    exported("test-stand")
+    folder = tmp_path_factory.mktemp("campaign")
+    spec = small_spec(folder)
+    outcome = run_campaign(spec, folder / "out", Options(workers=2, progress=False))
+    table = pd.read_parquet(folder / "out" / "signatures.parquet")
+    fm = exported("test-stand")
+    plan = expand(load_spec(spec), (fm.rotor, fm.amb))
+    return spec, outcome, table, plan
+
+
+def signature_columns(table: pd.DataFrame) -> list[str]:
+    return [c for c in table.columns if "." in c]
+
+
+def same_bits(a, b) -> bool:
+    """Equal values, NaN equal to NaN, floats compared exactly."""
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    return a == b
+
+
+def test_branched_campaign_on_two_workers_equals_cases_run_one_by_one(campaign):
+    spec, outcome, table, plan = campaign
+    assert outcome.workers == 2
+    assert (outcome.total, outcome.ok, outcome.failed) == (6, 5, 1)
+    fm = exported("test-stand")
+    machine_text = plan.spec.machine.read_text()
+    journal = Journal(outcome.out / "journal.jsonl").load()
+    cols = signature_columns(table)
+    assert len(cols) == 2 * 28  # two radial AMBs x signatures.analyse's 28 columns (less `amb`)
+    for case in plan.cases:
+        row = table.loc[table["case_id"] == case.id].iloc[0]
+        if row["status"] != "ok":
+            continue
+        assert journal[case.id]["branched"] is True
+        alone = tasks.run_case_from_start(case, (fm.rotor, fm.amb), machine_text)["signature"]
+        differ = [c for c in cols if not same_bits(row[c], alone[c])]
+        assert differ == [], f"{case.params['fault']}: branched and from t = 0 differ in {differ}"
+    # The CSV holds the same doubles as the Parquet file.
+    csv = pd.read_csv(outcome.out / "signatures.csv")
+    floats = [c for c in cols if table[c].dtype == np.float64]
+    assert len(floats) > 40 and np.array_equal(csv[floats].to_numpy(), table[floats].to_numpy(), equal_nan=True)
+    # Branching used: 2 run-ins (the healthy operating point, and the axis failure's fixed
+    # parameters) for 6 cases.
+    run_ins = (outcome.out / "run_ins.jsonl").read_text().splitlines()
+    assert len(run_ins) == 2
+
+
+def test_failing_case_is_recorded_with_its_error_and_the_others_finish(campaign):
+    _, _, table, _ = campaign
+    bad = table[table["fault"] == "invalid bias"]
+    assert list(bad["status"]) == ["failed"]
+    assert "upper.z.fault.sensor_bias" in bad["error"].iloc[0] and "outside its range" in bad["error"].iloc[0]
+    assert bad[signature_columns(table)].isna().all(axis=None)
+    good = table[table["fault"] != "invalid bias"]
+    assert set(good["status"]) == {"ok"} and len(good) == 5
+    assert (good["error"] == "").all()
+    # Each finished case has the 1x amplitude of a running rotor: micrometres, not zero.
+    assert ((good["lower.disp_1x_y_amp"] > 1.0) & (good["lower.disp_1x_y_amp"] < 100.0)).all()
+
+
+def _campaign_cli(spec: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
+    """scripts/campaign in its own process group (so a SIGKILL of the group takes its workers)."""
+    cmd = [sys.executable, str(CAMPAIGN), str(spec), "--out", str(out), "--workers", "2", "--no-progress", *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300, start_new_session=True)
+
+
+def test_killed_then_interrupted_campaign_resumes_to_the_same_table(campaign, tmp_path):
+    spec, _, reference, plan = campaign
+    out = tmp_path / "resumed"
+    killed = _campaign_cli(spec, out, "--no-report", "--crash-after", "2")
+    assert killed.returncode == -signal.SIGKILL, killed.stderr[-2000:]
+    assert len(Journal(out / "journal.jsonl").load()) == 2
+    # This run also loses a worker process (SIGKILL) mid-case after its first case: Dask's
+    # nanny starts a new one and the lost task runs again.
+    interrupted = _campaign_cli(spec, out, "--no-report", "--kill-worker-after", "1", "--interrupt-after", "2")
+    assert interrupted.returncode == 130, interrupted.stderr[-2000:]
+    assert "killed worker" in interrupted.stderr and "interrupted" in interrupted.stderr
+    assert len(Journal(out / "journal.jsonl").load()) == 4
+    finished = _campaign_cli(spec, out, "--no-report")
+    assert finished.returncode == 0, finished.stderr[-2000:]
+    lines = (out / "journal.jsonl").read_text().splitlines()
+    assert len(lines) == len(plan.cases) == 6  # no case recorded twice: none was redone
+    run_ins = (out / "run_ins.jsonl").read_text().splitlines()
+    assert len(run_ins) == 2  # each run-in computed once over the three runs
+    resumed = pd.read_parquet(out / "signatures.parquet")
+    pd.testing.assert_frame_equal(resumed, reference, check_exact=True)
+
+
+def _chromium() -> str:
+    exe = shutil.which("chromium")
+    if exe is None:
+        pytest.fail("chromium is not installed (scripts/setup installs Debian's chromium)", pytrace=False)
+    return exe
+
+
+def _render(args: list[str], page: Path) -> subprocess.CompletedProcess:
+    with tempfile.TemporaryDirectory(prefix="chromium-profile-") as profile:
+        cmd = [_chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args, page.as_uri()]
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+
+
+def _near(pixels: np.ndarray, hex_colour: str, tol: float = 12 / 255) -> int:
+    rgb = np.array([int(hex_colour[i:i + 2], 16) / 255 for i in (1, 3, 5)])
+    return int(np.sum(np.all(np.abs(pixels[..., :3] - rgb) < tol, axis=-1)))
+
+
+def test_report_renders_in_headless_chromium_with_every_image_loaded(campaign, tmp_path):
+    _, outcome, table, plan = campaign
+    page = outcome.out / "report.html"
+    # One figure per fault with a finished case at the first operating point (not the healthy
+    # case, not the failed one).
+    figures = len({(r["fault"], r["target"]) for _, r in table.iterrows() if r["status"] == "ok" and r["kind"] != "healthy"})
+    assert figures == 4
+    dom = _render(["--virtual-time-budget=10000", "--dump-dom"], page)
+    assert f'data-images="{figures}/{figures}"' in dom.stdout, dom.stderr[-2000:]
+    assert f"images loaded: {figures} of {figures}" in dom.stdout
+    shot = tmp_path / "report.png"
+    done = _render(["--window-size=1280,2400", "--hide-scrollbars", f"--screenshot={shot}"], page)
+    assert shot.is_file() and shot.stat().st_size > 10_000, done.stderr[-2000:]
+    import matplotlib.image as mpimg
+
+    pixels = mpimg.imread(shot)
+    assert pixels.shape[:2] == (2400, 1280)
+    assert float(pixels[..., :3].std()) > 0.05  # not a blank page
+    # The figures' fault (red) and healthy (grey) lines are on screen: the images were drawn.
+    assert _near(pixels, FAULT_COLOUR) > 500 and _near(pixels, HEALTHY_COLOUR) > 500
+
+
+def test_large_spec_expands_to_its_grid(campaign):
+    spec = load_spec(LARGE)
+    fm = exported("test-stand")
+    plan: Plan = expand(spec, (fm.rotor, fm.amb))
+    ops = len(spec.speeds_rpm) * math.prod(len(v) for v in spec.inputs.values())
+    per_op = 1 + sum(len(f.get("targets", [None])) * len(f.get("severity", [1.0])) for f in spec.faults)
+    assert len(plan.cases) == ops * per_op >= 200
+    failures = [f for f in spec.faults if f["kind"] == "axis_failure"]
+    axis_targets = sum(len(f["targets"]) for f in failures)
+    assert len(plan.groups) == ops * (1 + axis_targets)
+    t_branch = spec.settings.run_in
+    for case in plan.cases:
+        fixed = case.group.start_values
+        if case.params["kind"] == "axis_failure":
+            ax = case.params["target"]
+            assert fixed[f"{ax}.fault.no_force"] is True
+            assert fixed[f"{ax}.fault.t_fail"] == pytest.approx(t_branch, abs=1e-12)
+            assert case.inject == {}
+        else:
+            assert not any(k.endswith("no_force") for k in fixed)
+    shared = {c.group.id for c in plan.cases if c.params["kind"] != "axis_failure"}
+    assert len(shared) == ops  # every tunable fault branches from its operating point's healthy run-in
+
+
+def test_journal_drops_a_line_cut_short_by_a_kill(tmp_path):
+    path = tmp_path / "journal.jsonl"
+    j = Journal(path)
+    j.append({"id": "a", "status": "ok", "x": 1.5})
+    j.append({"id": "b", "status": "failed", "error": "boom"})
+    with open(path, "a") as f:
+        f.write('{"id": "c", "status": "o')  # the kill came mid-write
+    assert sorted(j.load()) == ["a", "b"]
+    j.append({"id": "d", "status": "ok", "x": float("nan")})
+    loaded = j.load()
+    assert sorted(loaded) == ["a", "b", "d"] and loaded["a"]["x"] == 1.5 and math.isnan(loaded["d"]["x"])
+    assert len(path.read_text().splitlines()) == 3
+
+
+def test_rsm_spec_branches_the_weakened_element_and_scales_the_gains_of_the_machine_file(tmp_path):
+    spec = tmp_path / "rsm.toml"
+    spec.write_text(f"""
+name = "rsm-weak"
+machine = "{ROOT / 'examples' / 'rsm.toml'}"
+[signature]
+run_in = 0.2
+duration = 0.2
+settle = 0.05
+[operating]
+speed_rpm = [3600]
+[[fault]]
+kind = "weakened"
+targets = ["weak_element"]
+severity = [1e3, 1e5]
+[[fault]]
+kind = "gain_change"
+gain = "A_pr"
+targets = ["AMB2"]
+severity = [0.5]
+""")
+    fm = exported("rsm")
+    plan = expand(load_spec(spec), (fm.rotor, fm.amb))
+    assert [c.params["fault"] for c in plan.cases] == ["healthy", "weakened", "weakened", "gain_change"]
+    assert len(plan.groups) == 1  # all tunable: one healthy run-in for the four cases
+    assert plan.cases[1].inject == {"weak_element.rotational_stiffness": 1e3}
+    assert plan.cases[2].inject == {"weak_element.rotational_stiffness": 1e5}
+    # examples/rsm.toml's [controller] A_pr = 12000 A/m, halved on both axes of AMB2.
+    assert plan.cases[3].inject == {"AMB2.y.A_pr": 6000.0, "AMB2.z.A_pr": 6000.0}
+    assert plan.cases[0].start_values["spin.initial_speed"] == pytest.approx(3600 * math.pi / 30, rel=1e-15)
