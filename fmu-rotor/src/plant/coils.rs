@@ -60,7 +60,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, t1: f64, hold: H
         match (*period, p.magnet(magnets.start).1) {
             (Some(period), Some(amp)) if switching => advance_clocked(amp, s, inp, bearing, magnets, period, t0, t1, w),
             _ => {
-                let relaxation = Relaxation::new(p.settings.amplifier_bandwidth, t1 - t0);
+                let relaxation = w.relaxation.of(p.settings.amplifier_bandwidth, t1 - t0);
                 for m in magnets {
                     advance_continuous(p, s, inp, m, t1 - t0, &relaxation, w);
                 }
@@ -192,10 +192,33 @@ fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize,
 /// m2 = (1 - e^(-2 b dt)) / (2 b dt). (A trapezoid would be far off: the loop settles within a
 /// fraction of a step.)
 #[derive(Clone, Copy, Debug)]
-struct Relaxation {
+pub struct Relaxation {
     decay: f64,
     m1: f64,
     m2: f64,
+}
+
+/// The factors of the last (bandwidth, dt) asked for (the half steps repeat the same length).
+#[derive(Clone, Copy, Debug)]
+pub struct RelaxationCache {
+    key: (f64, f64),
+    factors: Relaxation,
+}
+
+impl Default for RelaxationCache {
+    fn default() -> Self {
+        RelaxationCache { key: (f64::NAN, f64::NAN), factors: Relaxation { decay: 1.0, m1: 1.0, m2: 1.0 } }
+    }
+}
+
+impl RelaxationCache {
+    fn of(&mut self, bandwidth: f64, dt: f64) -> Relaxation {
+        if self.key != (bandwidth, dt) {
+            self.factors = Relaxation::new(bandwidth, dt);
+            self.key = (bandwidth, dt);
+        }
+        self.factors
+    }
 }
 
 impl Relaxation {

@@ -36,31 +36,34 @@ impl InnerDamping {
         coefficient.iter().any(|&c| c != 0.0).then_some(InnerDamping { coefficient, alpha })
     }
 
-    /// |q|^alpha (plain |q| for the amplitude-independent law alpha = 1).
-    fn amplitude(&self, q: f64) -> f64 {
+    /// Adds the generalized forces (10) of the inner damping to `ga`, `gb`; `angle` is
+    /// (sin phi, cos phi) of the rotation angle.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_forces(&self, omega_k: &[f64], a: &[f64], b: &[f64], va: &[f64], vb: &[f64], angle: (f64, f64), speed: f64, ga: &mut [f64], gb: &mut [f64]) {
         if self.alpha == 1.0 {
-            q.abs()
+            self.add_forces_with(f64::abs, omega_k, a, b, va, vb, angle, speed, ga, gb);
         } else {
-            q.abs().powf(self.alpha)
+            let alpha = self.alpha;
+            self.add_forces_with(|q: f64| q.abs().powf(alpha), omega_k, a, b, va, vb, angle, speed, ga, gb);
         }
     }
 
-    /// Adds the generalized forces (10) of the inner damping to `ga`, `gb`.
+    /// [`InnerDamping::add_forces`] with |q|^alpha given as `amplitude` (the plain |q| of alpha = 1
+    /// lets the loop run without branches).
     #[allow(clippy::too_many_arguments)]
-    /// `angle` is (sin phi, cos phi) of the rotation angle.
-    pub fn add_forces(&self, omega_k: &[f64], a: &[f64], b: &[f64], va: &[f64], vb: &[f64], angle: (f64, f64), speed: f64, ga: &mut [f64], gb: &mut [f64]) {
+    #[inline(always)]
+    fn add_forces_with(&self, amplitude: impl Fn(f64) -> f64, omega_k: &[f64], a: &[f64], b: &[f64], va: &[f64], vb: &[f64], angle: (f64, f64), speed: f64, ga: &mut [f64], gb: &mut [f64]) {
         let (sin, cos) = angle;
-        for k in 0..self.coefficient.len() {
+        let n = self.coefficient.len();
+        let (a, b, va, vb, omega_k, ga, gb) = (&a[..n], &b[..n], &va[..n], &vb[..n], &omega_k[..n], &mut ga[..n], &mut gb[..n]);
+        for k in 0..n {
             let c = self.coefficient[k];
-            if c == 0.0 {
-                continue;
-            }
             let rot_a = a[k] * cos + b[k] * sin;
             let rot_b = -a[k] * sin + b[k] * cos;
             let rate_a = va[k] * cos + vb[k] * sin + speed * rot_b;
             let rate_b = -va[k] * sin + vb[k] * cos - speed * rot_a;
-            let f_a = -c * self.amplitude(rot_a) * smooth_sign(rate_a, rot_a, omega_k[k]);
-            let f_b = -c * self.amplitude(rot_b) * smooth_sign(rate_b, rot_b, omega_k[k]);
+            let f_a = -c * amplitude(rot_a) * smooth_sign(rate_a, rot_a, omega_k[k]);
+            let f_b = -c * amplitude(rot_b) * smooth_sign(rate_b, rot_b, omega_k[k]);
             ga[k] += f_a * cos - f_b * sin;
             gb[k] += f_a * sin + f_b * cos;
         }
@@ -71,10 +74,7 @@ impl InnerDamping {
 /// v / sqrt(v^2 + eps^2) with eps^2 = eta^2 (omega^2 q^2 + v^2), in one square root.
 fn smooth_sign(v: f64, q: f64, omega: f64) -> f64 {
     let eta2 = SIGN_REGULARISATION * SIGN_REGULARISATION;
-    let denominator = v * v * (1.0 + eta2) + eta2 * omega * omega * q * q;
-    if denominator == 0.0 {
-        0.0
-    } else {
-        v / denominator.sqrt()
-    }
+    // At rest (v = q = 0) the smallest positive denominator gives 0 / tiny = 0, without a branch.
+    let denominator = (v * v * (1.0 + eta2) + eta2 * omega * omega * q * q).max(f64::MIN_POSITIVE);
+    v / denominator.sqrt()
 }

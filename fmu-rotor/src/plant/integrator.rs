@@ -41,6 +41,8 @@ pub struct Work {
     pub(super) mean_magnet_force: Vec<f64>,
     /// Each coil with the rotor held for the current half step.
     pub(super) coil: Vec<super::coils::HeldCoil>,
+    /// The averaged current loop's factors for the last half-step length.
+    pub(super) relaxation: super::coils::RelaxationCache,
     /// The accelerations at the step's start: modal (both planes), spin, axial.
     start_a: Vec<f64>,
     start_b: Vec<f64>,
@@ -99,6 +101,7 @@ impl Work {
             start_b: vec![0.0; modes],
             mean_magnet_force: vec![0.0; magnets],
             coil: vec![Default::default(); magnets],
+            relaxation: Default::default(),
             start_spin: 0.0,
             start_axial: vec![0.0; axial_force.len()],
             magnet_start: vec![0.0; magnets],
@@ -189,6 +192,7 @@ fn coils_and_sensors_outputs(p: &Plant, s: &State, inp: &Inputs, w: &mut Work) {
 /// Advances the state to `t_end`.
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, t_end: f64, w: &mut Work) -> Result<(), StepFailure> {
     let tolerance = 1e-9 * (t_end - s.time).abs().max(1e-12);
+    let mut stepped = false;
     while s.time < t_end - tolerance {
         // Equal steps over the span to the communication point or to the next axis failure
         // (which changes the linear flow), all of the same length so that the flows' factors
@@ -204,6 +208,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
             let parts = contact_refinement(p, s, h);
             for _ in 0..parts {
                 step(p, s, inp, tun, ramp, h / parts as f64, w);
+                stepped = true;
                 check_state(p, s, w)?;
             }
         }
@@ -211,8 +216,11 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
     }
     s.time = t_end;
     apply_sensor_faults(p, s, tun);
-    // The outputs (currents, forces, contacts) at the communication point itself.
-    record_displacements(p, s, false, w);
+    // The outputs (currents, forces, contacts) at the communication point itself, where the
+    // rotor is where the last step recorded it (if this call took a step).
+    if !stepped {
+        record_displacements(p, s, false, w);
+    }
     bearing_forces(p, s, inp, tun, ramp, MagnetForces::Now, Hold::End, w);
     Ok(())
 }

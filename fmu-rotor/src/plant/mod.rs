@@ -481,10 +481,11 @@ impl Plant {
         if n == 0 {
             return;
         }
+        let (y, z) = (&mut y[..n], &mut z[..n]);
         for ((row, &a), &b) in self.section_rows_t.chunks_exact(n).zip(&s.a).zip(&s.b) {
-            for ((yj, zj), h) in y.iter_mut().zip(z.iter_mut()).zip(row) {
-                *yj += a * h;
-                *zj += b * h;
+            for j in 0..n {
+                y[j] += a * row[j];
+                z[j] += b * row[j];
             }
         }
     }
