@@ -71,10 +71,12 @@ class _Unit:
         from fmpy import calloc, free
 
         log = self.log
-        key = self.key
 
+        # FMPy's message-formatting proxy keeps only the last logger registered in the process, so
+        # the label comes from the instance name the FMU passes (each unit's own: its key).
         def logger(component, instance_name, status, category, message):
-            log.append(f"{key}: [{status}] {category.decode(errors='replace') if category else ''}: "
+            label = instance_name.decode(errors="replace") if instance_name else "?"
+            log.append(f"{label}: [{status}] {category.decode(errors='replace') if category else ''}: "
                        f"{message.decode(errors='replace') if message else ''}")
 
         cb = fmi2CallbackFunctions()
