@@ -94,22 +94,27 @@ class _Unit:
         self.slave.instantiate(visible=False, callbacks=cb, loggingOn=self.logging_on)
 
     def set_values(self, values: Mapping[str, float | int | bool | str]) -> None:
-        for name, value in values.items():
-            v = self.vars[name]
-            vr = [v.valueReference]
-            if v.type == "Real":
-                self.slave.setReal(vr, [float(value)])
-            elif v.type in ("Integer", "Enumeration"):
-                self.slave.setInteger(vr, [int(value)])
-            elif v.type == "Boolean":
-                self.slave.setBoolean(vr, [bool(value)])
-            elif v.type == "String":
-                self.slave.setString(vr, [str(value)])
-            else:
-                raise TypeError(f"{name}: unsupported type {v.type}")
+        set_values(self.slave, self.vars, values)
 
     def get_reals(self, vrs: list[int]) -> list[float]:
         return self.slave.getReal(vrs) if vrs else []
+
+
+def set_values(slave: FMU2Slave, variables: Mapping, values: Mapping[str, float | int | bool | str]) -> None:
+    """Sets each named variable (`variables`: name -> FMPy ScalarVariable) with the setter of its type."""
+    for name, value in values.items():
+        v = variables[name]
+        vr = [v.valueReference]
+        if v.type == "Real":
+            slave.setReal(vr, [float(value)])
+        elif v.type in ("Integer", "Enumeration"):
+            slave.setInteger(vr, [int(value)])
+        elif v.type == "Boolean":
+            slave.setBoolean(vr, [bool(value)])
+        elif v.type == "String":
+            slave.setString(vr, [str(value)])
+        else:
+            raise TypeError(f"{name}: unsupported type {v.type}")
 
 
 def _as_path(p) -> Path:

@@ -26,6 +26,8 @@ import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from ..cosim import set_values
+
 LOG_CATEGORIES = ["logStatusDiscard", "logStatusError"]
 
 _EXTRACTED: dict[str, str] = {}
@@ -78,17 +80,7 @@ class _Unit:
         self.log: list[str] = []
 
     def set_values(self, values: Mapping[str, float | bool | int]) -> None:
-        for name, value in values.items():
-            v = self.vars[name]
-            vr = [v.valueReference]
-            if v.type == "Real":
-                self.slave.setReal(vr, [float(value)])
-            elif v.type in ("Integer", "Enumeration"):
-                self.slave.setInteger(vr, [int(value)])
-            elif v.type == "Boolean":
-                self.slave.setBoolean(vr, [bool(value)])
-            else:
-                raise TypeError(f"{name}: cannot set a {v.type}")
+        set_values(self.slave, self.vars, values)
 
     def instantiate(self) -> None:
         """fmi2Instantiate with a logger that keeps the FMU's messages in `log`; the categories
