@@ -1,0 +1,441 @@
+//! The FMU rows of `scripts/bench` (docs/benchmarks.md), measured through the FMI 2.0 C interface
+//! from Rust (the `fmi` crate, rust-fmi) as an independent master runs the exported FMUs. Reads
+//! the cases that `scripts/rotoramb/bench_fmus.py` exported (out/bench/cases.txt, or the file in
+//! `$BENCH_CASES`) and prints one machine-readable line per figure:
+//!
+//! ```text
+//! linear case=<c> runs=<n> median_s=<t> min_s=<t> max_s=<t> loop_median_s=<t> amp_disk1_y=<m> phase_disk1_y=<rad> ...
+//! linear_fine case=<c> max_step=<s> amp_disk1_y=<m> ...   (untimed, a 1e-5 s internal step: the accuracy check)
+//! cosim case=<c> group=<g> modes=<K> radial=<n> seconds=<s> runs=<n> median_rtf=<x> us_per_step=<t> touchdowns=<n>
+//! overhead case=<c> call=<pair_step|exchange|amb_step|rotor_step> runs=<n> ns_per_call=<t>
+//! memory case=<c> baseline_kib=<n> first_pair_kib=<n> peak_kib=<n> second_pair_kib=<n>
+//! ```
+//!
+//! `cargo bench -p integration-tests --bench fmu_suite -- [group or case ...]` (groups: linear,
+//! fmu, scaling, overhead, memory). Each figure is the median of at least five runs after a warm-up.
+
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::schema::Causality;
+use fmi::traits::FmiImport;
+use integration_tests::{root, Fmu};
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The communication step of every co-simulation row (10 kHz).
+const H: f64 = 1e-4;
+/// Timed runs after the warm-up.
+const RUNS: usize = 5;
+
+/// One exported machine of out/bench/cases.txt.
+#[derive(Clone, Debug)]
+struct Case {
+    name: String,
+    group: String,
+    rotor: PathBuf,
+    amb: PathBuf,
+    rated: f64,
+    radial: usize,
+    modes: usize,
+}
+
+fn field<'a>(line: &'a str, key: &str) -> &'a str {
+    line.split_whitespace()
+        .find_map(|f| f.strip_prefix(key).and_then(|r| r.strip_prefix('=')))
+        .unwrap_or_else(|| panic!("cases file: no {key}= in {line}"))
+}
+
+fn read_cases() -> Vec<Case> {
+    let path = std::env::var("BENCH_CASES").map(PathBuf::from).unwrap_or_else(|_| root().join("out/bench/cases.txt"));
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (scripts/rotoramb/bench_fmus.py writes it)", path.display()));
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| Case {
+            name: field(l, "case").into(),
+            group: field(l, "group").into(),
+            rotor: field(l, "rotor").into(),
+            amb: field(l, "amb").into(),
+            rated: field(l, "rated").parse().expect("rated"),
+            radial: field(l, "radial").parse().expect("radial"),
+            modes: field(l, "modes").parse().expect("modes"),
+        })
+        .collect()
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) }
+}
+
+/// Real parameters and Boolean flags set between instantiation and initialization.
+#[derive(Default)]
+struct Settings {
+    reals: Vec<(String, f64)>,
+    flags: Vec<(String, bool)>,
+}
+
+fn start(fmu: &Fmu, name: &str, settings: &Settings) -> InstanceCS {
+    let mut inst = fmu.import.instantiate_cs(name, false, false).expect("fmi2Instantiate");
+    inst.setup_experiment(None, 0.0, None).expect("fmi2SetupExperiment");
+    for (n, b) in &settings.flags {
+        inst.set_boolean(&[fmu.vr(n)], &[*b as i32]).expect("fmi2SetBoolean");
+    }
+    for (n, v) in &settings.reals {
+        inst.set_real(&[fmu.vr(n)], &[*v]).expect("fmi2SetReal");
+    }
+    inst.enter_initialization_mode().expect("fmi2EnterInitializationMode");
+    inst.exit_initialization_mode().expect("fmi2ExitInitializationMode");
+    inst
+}
+
+/// Value references of the outputs of `from` that are inputs of `to` (same name), in both FMUs.
+fn connections(from: &Fmu, to: &Fmu) -> (Vec<u32>, Vec<u32>) {
+    let outputs = from.reals(Causality::Output);
+    to.reals(Causality::Input).into_iter().filter(|n| outputs.contains(n)).map(|n| (from.vr(&n), to.vr(&n))).unzip()
+}
+
+/// The two FMUs of a machine coupled by name, stepped in a Jacobi scheme at H.
+struct Pair {
+    rotor: InstanceCS,
+    amb: InstanceCS,
+    rotor_out: Vec<u32>,
+    amb_in: Vec<u32>,
+    amb_out: Vec<u32>,
+    rotor_in: Vec<u32>,
+    to_amb: Vec<f64>,
+    to_rotor: Vec<f64>,
+    steps: usize,
+}
+
+impl Pair {
+    fn new(rotor: &Fmu, amb: &Fmu, settings: &Settings) -> Pair {
+        let (rotor_out, amb_in) = connections(rotor, amb);
+        let (amb_out, rotor_in) = connections(amb, rotor);
+        Pair {
+            rotor: start(rotor, "rotor", settings),
+            amb: start(amb, "amb", &Settings::default()),
+            to_amb: vec![0.0; rotor_out.len()],
+            to_rotor: vec![0.0; amb_out.len()],
+            rotor_out,
+            amb_in,
+            amb_out,
+            rotor_in,
+            steps: 0,
+        }
+    }
+
+    /// The get/set of one communication step: every connected output to its input.
+    fn exchange(&mut self) {
+        self.rotor.get_real(&self.rotor_out, &mut self.to_amb).expect("fmi2GetReal");
+        self.amb.set_real(&self.amb_in, &self.to_amb).expect("fmi2SetReal");
+        self.amb.get_real(&self.amb_out, &mut self.to_rotor).expect("fmi2GetReal");
+        self.rotor.set_real(&self.rotor_in, &self.to_rotor).expect("fmi2SetReal");
+    }
+
+    fn time(&self) -> f64 {
+        self.steps as f64 * H
+    }
+
+    fn step_rotor(&mut self) {
+        let t = self.time();
+        self.rotor.do_step(t, H, true).expect("rotor fmi2DoStep");
+    }
+
+    fn step_amb(&mut self) {
+        let t = self.time();
+        self.amb.do_step(t, H, true).expect("amb fmi2DoStep");
+    }
+
+    /// One communication step: exchange, then both FMUs from t to t + H.
+    fn step(&mut self) {
+        self.exchange();
+        self.step_rotor();
+        self.step_amb();
+        self.steps += 1;
+    }
+}
+
+/// The rotor at its rated speed with switching amplifiers and retainers (the machine as written).
+fn at_rated_speed(case: &Case) -> Settings {
+    Settings { reals: vec![("spin.initial_speed".into(), case.rated)], flags: vec![] }
+}
+
+fn touchdowns(pair: &mut Pair, rotor: &Fmu) -> i64 {
+    let names: Vec<String> = rotor
+        .import
+        .model_description()
+        .model_variables
+        .variables
+        .iter()
+        .filter(|v| v.name.ends_with(".touchdowns"))
+        .map(|v| v.name.clone())
+        .collect();
+    let vrs: Vec<u32> = names.iter().map(|n| rotor.vr(n)).collect();
+    let mut counts = vec![0; vrs.len()];
+    pair.rotor.get_integer(&vrs, &mut counts).expect("fmi2GetInteger");
+    counts.iter().map(|&c| c as i64).sum()
+}
+
+/// Real-time factor of the coupled FMUs over `seconds` from a fresh start (median of RUNS after a warm-up).
+fn cosim_row(case: &Case, seconds: f64) {
+    let (rotor, amb) = (Fmu::load(&case.rotor), Fmu::load(&case.amb));
+    let n = (seconds / H).round() as usize;
+    let mut walls = Vec::new();
+    let mut count = 0;
+    for run in 0..=RUNS {
+        let mut pair = Pair::new(&rotor, &amb, &at_rated_speed(case));
+        let steps = if run == 0 { n / 5 } else { n };
+        let t = Instant::now();
+        for _ in 0..steps {
+            pair.step();
+        }
+        if run > 0 {
+            walls.push(t.elapsed().as_secs_f64());
+            count = touchdowns(&mut pair, &rotor);
+        }
+    }
+    let wall = median(&mut walls);
+    println!(
+        "cosim case={} group={} modes={} radial={} seconds={seconds} runs={RUNS} median_rtf={:.4} us_per_step={:.4} touchdowns={count}",
+        case.name,
+        case.group,
+        case.modes,
+        case.radial,
+        seconds / wall,
+        wall / n as f64 * 1e6
+    );
+}
+
+/// Every radial AMB of a machine in the linear bearing mode, with damping `damping`.
+fn linear_bearings(rotor: &Fmu, damping: f64) -> Settings {
+    let names: Vec<String> = rotor
+        .import
+        .model_description()
+        .model_variables
+        .variables
+        .iter()
+        .filter_map(|v| v.name.strip_suffix(".linear").map(str::to_string))
+        .collect();
+    Settings {
+        reals: names.iter().map(|b| (format!("{b}.d_linear"), damping)).collect(),
+        flags: names.iter().map(|b| (format!("{b}.linear"), true)).collect(),
+    }
+}
+
+/// Nanoseconds per call of `f` over `calls` calls, median of RUNS after a warm-up.
+fn per_call(calls: usize, mut f: impl FnMut()) -> f64 {
+    let mut times = Vec::new();
+    for run in 0..=RUNS {
+        let t = Instant::now();
+        for _ in 0..calls {
+            f();
+        }
+        if run > 0 {
+            times.push(t.elapsed().as_secs_f64() / calls as f64 * 1e9);
+        }
+    }
+    median(&mut times)
+}
+
+/// The FMI calls of one communication step on a machine: the whole step, the exchange alone, the
+/// controller's doStep alone; the rotor's doStep is the remainder.
+fn overhead_rows(case: &Case, settings: impl Fn(&Fmu) -> Settings) {
+    let (rotor, amb) = (Fmu::load(&case.rotor), Fmu::load(&case.amb));
+    let calls = 20_000;
+    let mut pair = Pair::new(&rotor, &amb, &settings(&rotor));
+    let step = per_call(calls, || pair.step());
+    let exchange = per_call(calls, || pair.exchange());
+    let amb_step = per_call(calls, || {
+        pair.step_amb();
+        pair.steps += 1;
+    });
+    for (call, ns) in [("pair_step", step), ("exchange", exchange), ("amb_step", amb_step), ("rotor_step", step - exchange - amb_step)] {
+        println!("overhead case={} call={call} runs={RUNS} calls={calls} ns_per_call={ns:.1}", case.name);
+    }
+}
+
+/// Outputs recorded by the linear row: the disks' displacement (the sensors sit under them, T1 = 0).
+const LINEAR_OUTPUTS: [&str; 4] = ["left.y.Ys", "left.z.Ys", "right.y.Ys", "right.z.Ys"];
+/// As scripts/rotoramb/bench_ross.py's LINEAR: bearing damping (N s/m), speed (rad/s), duration (s).
+const LINEAR_DAMPING: f64 = 1e4;
+const LINEAR_SPEED: f64 = 4000.0 * std::f64::consts::PI / 30.0;
+const LINEAR_DURATION: f64 = 1.0;
+
+/// The internal step of the untimed accuracy run of the linear case (the timed runs use the FMU's default).
+const LINEAR_FINE_STEP: f64 = 1e-5;
+
+/// One linear unbalance response: instantiate, initialize, 1 s at H recording LINEAR_OUTPUTS at
+/// every communication point, with the FMU's default internal step or `max_step`. Returns (total
+/// seconds, loop seconds, the record).
+fn linear_run(rotor: &Fmu, max_step: Option<f64>) -> (f64, f64, Vec<f64>) {
+    let total = Instant::now();
+    let mut settings = linear_bearings(rotor, LINEAR_DAMPING);
+    if let Some(h) = max_step {
+        settings.reals.push(("integrator.max_step".into(), h));
+    }
+    settings.flags.push(("spin.prescribed".into(), true));
+    settings.reals.push(("spin.initial_speed".into(), LINEAR_SPEED));
+    settings.reals.push(("drive.speed".into(), LINEAR_SPEED));
+    let mut inst = start(rotor, "rotor", &settings);
+    let vrs: Vec<u32> = LINEAR_OUTPUTS.iter().map(|n| rotor.vr(n)).collect();
+    let n = (LINEAR_DURATION / H).round() as usize;
+    let mut record = vec![0.0; (n + 1) * vrs.len()];
+    let stepping = Instant::now();
+    inst.get_real(&vrs, &mut record[..vrs.len()]).expect("fmi2GetReal");
+    for k in 0..n {
+        inst.do_step(k as f64 * H, H, true).expect("fmi2DoStep");
+        inst.get_real(&vrs, &mut record[(k + 1) * vrs.len()..(k + 2) * vrs.len()]).expect("fmi2GetReal");
+    }
+    (total.elapsed().as_secs_f64(), stepping.elapsed().as_secs_f64(), record)
+}
+
+/// Amplitude and phase of x = A cos(w t + phase), least squares on cos and sin over the samples.
+fn harmonic(t: &[f64], x: &[f64], w: f64) -> (f64, f64) {
+    let (mut cc, mut ss, mut cs, mut xc, mut xs) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (&ti, &xi) in t.iter().zip(x) {
+        let (s, c) = (w * ti).sin_cos();
+        cc += c * c;
+        ss += s * s;
+        cs += c * s;
+        xc += xi * c;
+        xs += xi * s;
+    }
+    let det = cc * ss - cs * cs;
+    let (a, b) = ((xc * ss - xs * cs) / det, (xs * cc - xc * cs) / det);
+    (a.hypot(b), (-b).atan2(a))
+}
+
+/// The 1x amplitude and phase of each recorded output over the last quarter second.
+fn linear_amplitudes(record: &[f64]) -> String {
+    let m = LINEAR_OUTPUTS.len();
+    let samples = record.len() / m;
+    let first = samples - (0.25 / H).round() as usize - 1;
+    let t: Vec<f64> = (first..samples).map(|k| k as f64 * H).collect();
+    let labels = ["disk1_y", "disk1_z", "disk2_y", "disk2_z"];
+    let fits = (0..m).map(|j| {
+        let x: Vec<f64> = (first..samples).map(|k| record[k * m + j]).collect();
+        let (amplitude, phase) = harmonic(&t, &x, LINEAR_SPEED);
+        format!("amp_{0}={amplitude:.9e} phase_{0}={phase:.9}", labels[j])
+    });
+    fits.collect::<Vec<_>>().join(" ")
+}
+
+fn linear_row(case: &Case) {
+    let rotor = Fmu::load(&case.rotor);
+    let (_, _, record) = linear_run(&rotor, None);
+    let (mut totals, mut loops): (Vec<f64>, Vec<f64>) = (0..RUNS).map(|_| linear_run(&rotor, None)).map(|(a, b, _)| (a, b)).unzip();
+    let loop_median = median(&mut loops);
+    let total = median(&mut totals);
+    println!(
+        "linear case={} modes={} runs={RUNS} median_s={total:.6e} min_s={:.6e} max_s={:.6e} loop_median_s={loop_median:.6e} {}",
+        case.name,
+        case.modes,
+        totals[0],
+        totals[RUNS - 1],
+        linear_amplitudes(&record)
+    );
+    let (_, _, fine) = linear_run(&rotor, Some(LINEAR_FINE_STEP));
+    println!("linear_fine case={} modes={} max_step={LINEAR_FINE_STEP:e} {}", case.name, case.modes, linear_amplitudes(&fine));
+}
+
+/// VmHWM and VmRSS of this process (KiB).
+fn memory_kib() -> (u64, u64) {
+    let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
+    let value = |key: &str| -> u64 {
+        let line = status.lines().find(|l| l.starts_with(key)).unwrap_or_else(|| panic!("no {key}"));
+        line.split_whitespace().nth(1).and_then(|v| v.parse().ok()).expect("kB value")
+    };
+    (value("VmHWM:"), value("VmRSS:"))
+}
+
+/// In a fresh process (this binary with `--memory <case>`): the resident set before the first
+/// instance (FMUs unpacked, model descriptions read), the growth to the peak over instantiation,
+/// initialization and 0.1 s of co-simulation (the libraries' pages included), and the growth of the
+/// resident set for a second pair of instances.
+fn memory_child(case: &Case) {
+    let (rotor, amb) = (Fmu::load(&case.rotor), Fmu::load(&case.amb));
+    let (_, baseline) = memory_kib();
+    let mut first = Pair::new(&rotor, &amb, &at_rated_speed(case));
+    for _ in 0..1000 {
+        first.step();
+    }
+    let (peak, after_first) = memory_kib();
+    let mut second = Pair::new(&rotor, &amb, &at_rated_speed(case));
+    for _ in 0..1000 {
+        second.step();
+    }
+    let (_, after_second) = memory_kib();
+    black_box((&first.to_amb, &second.to_amb));
+    println!(
+        "memory case={} baseline_kib={baseline} first_pair_kib={} peak_kib={peak} second_pair_kib={}",
+        case.name,
+        after_first.saturating_sub(baseline),
+        after_second.saturating_sub(after_first)
+    );
+}
+
+fn memory_row(case: &Case) {
+    let exe = std::env::current_exe().expect("current exe");
+    let out = std::process::Command::new(exe).args(["--memory", &case.name]).output().expect("run the memory child");
+    assert!(out.status.success(), "memory child failed: {}", String::from_utf8_lossy(&out.stderr));
+    print!("{}", String::from_utf8_lossy(&out.stdout));
+}
+
+/// For a profile (`--steps <case> <n>`, under valgrind --tool=callgrind with collection toggled on
+/// the FMI functions): `n` communication steps of the case's pair, as its row runs them.
+/// The linear case runs its row's one response (1 s), whatever `n`.
+fn steps_only(case: &Case, n: usize) {
+    let (rotor, amb) = (Fmu::load(&case.rotor), Fmu::load(&case.amb));
+    if case.group == "linear" {
+        black_box(linear_run(&rotor, None));
+        return;
+    }
+    let settings = match case.group.as_str() {
+        "overhead" | "linear" => linear_bearings(&rotor, 0.0),
+        _ => at_rated_speed(case),
+    };
+    let mut pair = Pair::new(&rotor, &amb, &settings);
+    for _ in 0..n {
+        pair.step();
+    }
+    black_box(&pair.to_amb);
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let cases = read_cases();
+    let named = |name: &String| cases.iter().find(|c| &c.name == name).unwrap_or_else(|| panic!("no case {name}"));
+    if let Some(i) = args.iter().position(|a| a == "--memory") {
+        memory_child(named(&args[i + 1]));
+        return;
+    }
+    if let Some(i) = args.iter().position(|a| a == "--steps") {
+        steps_only(named(&args[i + 1]), args[i + 2].parse().expect("--steps <case> <count>"));
+        return;
+    }
+    // `cargo bench` passes `--bench`; other arguments pick groups or cases by name.
+    let filter: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
+    let wanted = |group: &str, case: &Case| filter.is_empty() || filter.iter().any(|f| *f == group || case.name.contains(f.as_str()));
+    for case in &cases {
+        match case.group.as_str() {
+            "linear" if wanted("linear", case) => linear_row(case),
+            "fmu" if wanted("fmu", case) => cosim_row(case, 1.0),
+            "scaling" if wanted("scaling", case) => cosim_row(case, 0.3),
+            _ => {}
+        }
+    }
+    for case in &cases {
+        match case.group.as_str() {
+            "overhead" if wanted("overhead", case) => overhead_rows(case, |r| linear_bearings(r, 0.0)),
+            "fmu" if wanted("overhead", case) => overhead_rows(case, |_| Settings::default()),
+            _ => {}
+        }
+    }
+    for case in &cases {
+        if matches!(case.group.as_str(), "fmu" | "overhead") && wanted("memory", case) {
+            memory_row(case);
+        }
+    }
+}
