@@ -34,6 +34,15 @@ pub fn communication_point_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
+/// A number for a message: plain for moderate magnitudes, in exponent form beyond.
+fn compact(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) {
+        x.to_string()
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// An FMU instance: its logger, state machine, model and bookkeeping.
 pub struct Instance<M: CoSimModel> {
     pub(crate) log: Log,
@@ -242,10 +251,19 @@ impl<M: CoSimModel> Instance<M> {
     }
 
     /// fmi2DoStep (spec 4.2.2). `current` must continue the last communication point within
-    /// [`communication_point_tolerance`]; `step` must be positive and finite.
+    /// [`communication_point_tolerance`]; `step` must be positive, finite and within the
+    /// model's [`CoSimModel::max_step_size`].
     pub(crate) fn do_step(&mut self, current: f64, step: f64) -> Res {
         if !(step > 0.0 && step.is_finite()) {
             return Err(Fail::Usage(format!("communicationStepSize {step} must be positive and finite")));
+        }
+        let limit = self.model.max_step_size();
+        if step > limit {
+            return Err(Fail::Usage(format!(
+                "communicationStepSize {} s exceeds this model's limit of {} s per fmi2DoStep (which keeps a call's time bounded): take shorter steps",
+                compact(step),
+                compact(limit)
+            )));
         }
         let expected = self.core.time;
         let tolerance = communication_point_tolerance(expected);

@@ -1,10 +1,11 @@
 //! Logging through the master's `fmi2CallbackLogger` (spec 2.1.5) with the log categories
 //! of the model description (spec 2.2.4) switched by fmi2SetDebugLogging (spec 2.1.5).
 //!
-//! Policy: messages of status fmi2Error and fmi2Fatal are always passed to the logger,
-//! whatever the debug-logging switches say (as the Reference FMUs do), because the master
-//! has no other way to learn why a call failed. All other messages go out only while their
-//! category, or `logAll`, is switched on.
+//! Policy: messages of status fmi2Discard, fmi2Error and fmi2Fatal are always passed to the
+//! logger, whatever the debug-logging switches say (as the Reference FMUs do for errors),
+//! because the master has no other way to learn why a call failed or why a step stopped short
+//! (a diverging simulation). All other messages go out only while their category, or
+//! `logAll`, is switched on.
 
 use std::ffi::{c_char, CStr, CString};
 
@@ -72,9 +73,10 @@ impl Log {
         on(category) || on("logAll")
     }
 
-    /// Logs `text` under `category` with `status`, if enabled or if the status is Error/Fatal.
+    /// Logs `text` under `category` with `status`, if enabled or if the status is
+    /// Discard, Error or Fatal.
     pub fn log(&self, status: Status, category: &str, text: &str) {
-        if !(status >= Status::Error || self.enabled(category)) {
+        if !(status >= Status::Discard || self.enabled(category)) {
             return;
         }
         let owned;

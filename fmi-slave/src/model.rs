@@ -58,8 +58,16 @@ pub trait CoSimModel: Sized {
     /// fmi2ExitInitializationMode (spec 2.1.6): compute what depends on the parameters.
     fn exit_initialization_mode(&mut self, log: &LogSink<'_>) -> Result<(), String>;
 
-    /// fmi2DoStep (spec 4.2.2): advance from `current_time` by `step_size` (> 0, finite).
+    /// fmi2DoStep (spec 4.2.2): advance from `current_time` by `step_size` (> 0, finite, at
+    /// most [`CoSimModel::max_step_size`]).
     fn do_step(&mut self, current_time: f64, step_size: f64, log: &LogSink<'_>) -> StepOutcome;
+
+    /// The longest communication step one fmi2DoStep takes (s), so that every call returns in
+    /// bounded time: the generic layer refuses a longer step with fmi2Error and the instance
+    /// stays usable, as for a step size that is not positive. No limit by default.
+    fn max_step_size(&self) -> f64 {
+        f64::INFINITY
+    }
 
     /// Value of a Real variable (spec 2.1.7).
     fn get_real(&mut self, vr: u32) -> Result<f64, String>;

@@ -398,6 +398,14 @@ pub struct Table {
     pub bools: Vec<(usize, ChanBool)>,
 }
 
+/// The sampling periods the controller accepts (s).
+const T2_RANGE: (f64, f64) = (1e-7, 1.0);
+
+/// The most samples one fmi2DoStep may take, so that every call returns in bounded time (about
+/// 0.03 s of computing for the test stand's five channels); a longer communication step is
+/// refused with fmi2Error and the instance stays usable.
+pub const MAX_SAMPLES_PER_CALL: f64 = 1e6;
+
 /// Value reference of the Integer `mode`.
 const VR_MODE: u32 = 0;
 
@@ -415,6 +423,24 @@ fn units() -> Vec<UnitDefinition> {
     .into_iter()
     .map(|(n, e)| UnitDefinition::si(n, e))
     .collect()
+}
+
+/// The range a channel's input or parameter may take: physical bounds (currents and times are
+/// not negative) and, for gains, sensor values and offsets, limits far beyond any machine's
+/// (the test stand's A_pr is 6000 A/m, its gap 0.3 mm) that still refuse nonsense.
+fn chan_range(q: ChanReal) -> Option<(f64, f64)> {
+    Some(match q {
+        ChanReal::Ys | ChanReal::StuckValue | ChanReal::Bias => (-1.0, 1.0),
+        ChanReal::IExc => (-1e4, 1e4),
+        ChanReal::APr | ChanReal::FaultAPr => (-1e9, 1e9),
+        ChanReal::BDif | ChanReal::FaultBDif => (-1e7, 1e7),
+        ChanReal::CInt | ChanReal::FaultCInt => (-1e13, 1e13),
+        ChanReal::KD | ChanReal::FaultKD => (-1e13, 1e13),
+        ChanReal::DD | ChanReal::FaultDD => (-1e10, 1e10),
+        ChanReal::I0 | ChanReal::Imax => (0.0, f64::MAX),
+        ChanReal::TFail | ChanReal::TChange | ChanReal::TStuck | ChanReal::TBias => (0.0, f64::MAX),
+        ChanReal::IccPlus | ChanReal::IccMinus | ChanReal::IStar | ChanReal::Error => return None,
+    })
 }
 
 fn get_chan_real(d: &Draft, i: usize, q: ChanReal) -> f64 {
@@ -466,7 +492,11 @@ pub fn build(draft: &Draft, model_identifier: &str, guid: &str) -> Result<(Model
         &mut md,
         &mut reals,
         RealVar::T2,
-        ScalarVariable::real("T2", 0, C::Parameter, V::Fixed).start(draft.t2).unit("s").describe("sampling period T2 (> 0)"),
+        ScalarVariable::real("T2", 0, C::Parameter, V::Fixed)
+            .start(draft.t2)
+            .unit("s")
+            .range(T2_RANGE.0, T2_RANGE.1)
+            .describe("sampling period T2 (> 0)"),
     );
     for (b, bearing) in draft.bearings.iter().enumerate() {
         let n = reals.len();
@@ -503,8 +533,8 @@ pub fn build(draft: &Draft, model_identifier: &str, guid: &str) -> Result<(Model
             } else {
                 sv = sv.start(get_chan_real(draft, i, q));
             }
-            if matches!(q, ChanReal::I0 | ChanReal::Imax) {
-                sv = sv.range(0.0, f64::MAX);
+            if let Some((min, max)) = chan_range(q) {
+                sv = sv.range(min, max);
             }
             push_real(&mut md, &mut reals, RealVar::Chan(i, q), sv);
         }
@@ -646,6 +676,10 @@ impl CoSimModel for AmbFmu {
 
     fn exit_initialization_mode(&mut self, _log: &LogSink<'_>) -> Result<(), String> {
         self.initialize()
+    }
+
+    fn max_step_size(&self) -> f64 {
+        MAX_SAMPLES_PER_CALL * self.state.draft.t2
     }
 
     fn do_step(&mut self, current_time: f64, step_size: f64, _log: &LogSink<'_>) -> StepOutcome {

@@ -59,6 +59,12 @@ pub struct RotorFmu {
 /// stiffness before initialization, which rebuilds the basis.
 pub const JOINT_CHANGE_LIMIT: f64 = 2.0;
 
+/// The most mechanical steps of `integrator.max_step` one fmi2DoStep may take, so that every call
+/// returns in bounded time: 2 s of rotor time at the default 100 us, about 0.1 s of computing for
+/// the test stand away from its retainers (a step near a retainer is split at most 1000-fold).
+/// A longer communication step is refused with fmi2Error; the instance stays usable.
+pub const MAX_STEPS_PER_CALL: f64 = 20_000.0;
+
 impl RotorFmu {
     /// The model of a machine file's text.
     pub fn from_machine_file(machine_toml: &[u8]) -> Result<RotorFmu, String> {
@@ -123,6 +129,16 @@ impl RotorFmu {
 
     /// Builds the plant for the fixed parameters and its initial state (fmi2ExitInitializationMode).
     pub fn initialize(&mut self) -> Result<(), String> {
+        self.prepare_initial_state()?;
+        self.state.initialized = true;
+        Ok(())
+    }
+
+    /// The plant and the initial state the current parameters give, with the outputs evaluated:
+    /// at fmi2ExitInitializationMode, and before it whenever an output is read (in Initialization
+    /// Mode a master may read the outputs, which must be those of the initial state: e.g. the
+    /// rotor on its stops with `start_on_stops`).
+    fn prepare_initial_state(&mut self) -> Result<(), String> {
         self.ensure_plant()?;
         let speed = self.state.config.initial_speed;
         let mut plant_state = self.plant.initial_state(self.state.start_time, speed);
@@ -133,7 +149,6 @@ impl RotorFmu {
         self.state.tunables.sensor_stuck = self.state.config.sensor_stuck_times();
         self.state.work = Work::new(&self.plant);
         self.refresh_outputs();
-        self.state.initialized = true;
         Ok(())
     }
 
@@ -276,6 +291,10 @@ impl CoSimModel for RotorFmu {
         self.initialize()
     }
 
+    fn max_step_size(&self) -> f64 {
+        MAX_STEPS_PER_CALL * self.state.config.max_step
+    }
+
     fn do_step(&mut self, current_time: f64, step_size: f64, log: &LogSink<'_>) -> StepOutcome {
         match self.step(current_time, step_size) {
             Ok(touchdowns) => {
@@ -294,6 +313,9 @@ impl CoSimModel for RotorFmu {
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
         let var = self.var(vr)?;
+        if !self.initialized() && self.output(var).is_some() {
+            self.prepare_initial_state()?;
+        }
         if let Some(v) = self.output(var) {
             return Ok(v);
         }

@@ -338,7 +338,7 @@ impl LogCategory {
 pub const STANDARD_LOG_CATEGORIES: [(&str, &str); 7] = [
     ("logEvents", "Log events (initialization, steps, state changes)"),
     ("logStatusWarning", "Log messages with status fmi2Warning"),
-    ("logStatusDiscard", "Log messages with status fmi2Discard"),
+    ("logStatusDiscard", "Log messages with status fmi2Discard (always logged)"),
     ("logStatusError", "Log messages with status fmi2Error (always logged)"),
     ("logStatusFatal", "Log messages with status fmi2Fatal (always logged)"),
     ("logStatusPending", "Log messages with status fmi2Pending"),

@@ -26,7 +26,7 @@ PACKAGES = ("fmu-export", "fmu-amb-export", "fmu-rotor-export")
 FMU_DIR = TARGET / "fmus"
 """Where exported FMUs are kept: target/fmus/<machine name>/."""
 
-_SKIP_DIRS = {"target", ".venv", ".git", "tests", "scripts", ".ci", "__pycache__", "examples"}
+_SKIP_DIRS = {"target", ".venv", ".git", "tests", "scripts", ".ci", "__pycache__", "examples", "fuzz"}
 
 
 class ToolError(RuntimeError):

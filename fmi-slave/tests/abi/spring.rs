@@ -32,6 +32,9 @@ pub const VR_FORCING: u32 = 12;
 pub const VR_LABEL: u32 = 13;
 pub const VR_ZETA: u32 = 14;
 
+/// The longest step one fmi2DoStep of the fixture takes (s).
+pub const MAX_STEP: f64 = 1000.0;
+
 pub const FAULT_DISCARD: i32 = 1;
 pub const FAULT_TERMINATE: i32 = 2;
 pub const FAULT_ERROR: i32 = 3;
@@ -180,6 +183,10 @@ impl CoSimModel for Spring {
         self.s.x = self.s.x0;
         self.s.v = self.s.v0;
         Ok(())
+    }
+
+    fn max_step_size(&self) -> f64 {
+        MAX_STEP
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &LogSink<'_>) -> StepOutcome {

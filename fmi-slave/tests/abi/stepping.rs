@@ -85,6 +85,30 @@ fn step_size_must_be_positive_and_finite() {
 }
 
 #[test]
+fn step_beyond_the_model_limit_is_refused_and_the_instance_goes_on() {
+    let host = Host::new();
+    let fmu = host.fmu("limit");
+    fmu.init();
+    let x_before = fmu.real(spring::VR_X);
+    assert_eq!(fmu.step(0.0, 2.0 * spring::MAX_STEP), Status::Error);
+    assert!(host.logged("communicationStepSize 2000 s exceeds this model's limit of 1000 s per fmi2DoStep"), "{:?}", host.records());
+    assert_eq!(fmu.real(spring::VR_X), x_before, "nothing was computed");
+    assert_eq!(fmu.step(0.0, spring::MAX_STEP), Status::Ok, "the limit itself is allowed, from the same point");
+}
+
+#[test]
+fn a_discard_is_logged_with_debug_logging_off() {
+    let host = Host::new();
+    let fmu = host.fmu("discard-logged");
+    fmu.init();
+    assert_eq!(fmu.set_integer(VR_FAULT, FAULT_DISCARD), Status::Ok);
+    assert_eq!(fmu.step(0.0, 0.25), Status::Discard);
+    let r = host.records().pop().expect("the discard is logged although logging is off");
+    assert_eq!((r.category.as_str(), r.status), ("logStatusDiscard", Status::Discard as i32));
+    assert!(r.text.contains("step discarded at t = 0: fault input asks to discard"), "{r:?}");
+}
+
+#[test]
 fn start_time_of_setup_experiment_is_the_first_point() {
     let host = Host::new();
     let fmu = host.fmu("start");
