@@ -211,11 +211,21 @@ impl RotorFmu {
 
     /// Rebuilds the plant when the fixed parameters changed since it was built.
     fn ensure_plant(&mut self) -> Result<(), String> {
-        if self.state.config != self.built_for {
+        if self.state.config.with_axis_failures_of(&self.built_for) != self.built_for {
             self.plant = build_plant(&self.machine, &self.state.config)?;
             self.built_for = self.state.config.clone();
+        } else if self.state.config != self.built_for {
+            self.reschedule_axis_failures();
         }
         Ok(())
+    }
+
+    /// After the axis failures changed in a running instance (a tunable fault, or a restored FMU
+    /// state): the plant's configurations follow, without rebuilding the modal model.
+    fn reschedule_axis_failures(&mut self) {
+        self.plant.set_axis_failures(self.state.config.axis_failures());
+        self.built_for = self.state.config.clone();
+        self.state.work.prepare(&self.plant);
     }
 
     fn output(&self, var: Var) -> Option<f64> {
@@ -326,6 +336,9 @@ impl CoSimModel for RotorFmu {
         let var = self.var(vr)?;
         let initialized = self.initialized();
         self.state.set_parameter(var, value, initialized, &self.plant)?;
+        if initialized && matches!(var, Var::AxisFailTime(_)) {
+            self.reschedule_axis_failures();
+        }
         if initialized {
             if let Var::JointRotational(j) | Var::JointTranslational(j) = var {
                 self.pending_warning = self.basis_warning(j);
@@ -343,10 +356,15 @@ impl CoSimModel for RotorFmu {
 
     fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), String> {
         let var = self.var(vr)?;
-        if self.initialized() {
+        let tunable = matches!(var, Var::AxisFails(_));
+        if self.initialized() && !tunable {
             return Err("a fixed parameter cannot change after initialization".into());
         }
-        self.state.config.set_flag(var, value)
+        self.state.config.set_flag(var, value)?;
+        if self.initialized() {
+            self.reschedule_axis_failures();
+        }
+        Ok(())
     }
 
     fn get_integer(&mut self, vr: u32) -> Result<i32, String> {

@@ -54,6 +54,11 @@ impl Config {
         }
     }
 
+    /// This configuration with the axis failures of `other` (to compare what else differs).
+    pub fn with_axis_failures_of(&self, other: &Config) -> Config {
+        Config { axis_fails: other.axis_fails.clone(), axis_fail_time: other.axis_fail_time.clone(), ..self.clone() }
+    }
+
     pub fn axis_failures(&self) -> Vec<Option<f64>> {
         self.axis_fails.iter().zip(&self.axis_fail_time).map(|(&on, &t)| on.then_some(t)).collect()
     }
@@ -166,6 +171,7 @@ impl RotorState {
             }
             Var::JointRotational(j) => self.config.joint_rotational[j] = value,
             Var::JointTranslational(j) => self.config.joint_translational[j] = value,
+            Var::AxisFailTime(k) if initialized => self.config.axis_fail_time[k] = value,
             _ if initialized => return fixed_after_init(),
             Var::InitialSpeed => self.config.initial_speed = value,
             Var::LinearStiffness(i) => self.config.linear_stiffness[i] = value,

@@ -262,8 +262,8 @@ fn parameters(t: &mut Table, machine: &Machine) {
     }
     for (c, channel) in channel_names(machine).iter().enumerate() {
         if c < 2 * machine.radial_ambs.len() {
-            t.boolean(Var::AxisFails(c), &format!("{channel}.fault.no_force"), C::Parameter, V::Fixed, Some(false), "the axis produces no force from fault.t_fail on");
-            t.parameter(Var::AxisFailTime(c), &format!("{channel}.fault.t_fail"), V::Fixed, "s", 0.0, (-BIG, BIG), "time of the axis failure");
+            t.boolean(Var::AxisFails(c), &format!("{channel}.fault.no_force"), C::Parameter, V::Tunable, Some(false), "the axis produces no force from fault.t_fail on (tunable: may be switched on at a communication point)");
+            t.parameter(Var::AxisFailTime(c), &format!("{channel}.fault.t_fail"), V::Tunable, "s", 0.0, (-BIG, BIG), "time of the axis failure (a time already past acts at the next step)");
         }
         t.boolean(Var::SensorStuck(c), &format!("{channel}.fault.sensor_stuck"), C::Parameter, V::Fixed, Some(false), "the sensor keeps its value from fault.t_stuck on");
         t.parameter(Var::SensorStuckTime(c), &format!("{channel}.fault.t_stuck"), V::Fixed, "s", 0.0, (-BIG, BIG), "time the sensor gets stuck");

@@ -125,8 +125,10 @@ impl Work {
         }
     }
 
-    /// Sizes the caches for the plant's configurations (after [`Work::restored`]).
+    /// Sizes the caches for the plant's configurations (after [`Work::restored`], or after the
+    /// configurations changed: the flows' cached factors are then recomputed).
     pub fn prepare(&mut self, p: &Plant) {
+        self.flow_cache.clear();
         self.flow_cache.resize_with(p.flows.len(), || [FlowCache::with_modes(p.modes), FlowCache::with_modes(p.modes)]);
         for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
             v.resize(p.section_count(), 0.0);
@@ -177,7 +179,7 @@ pub struct StepFailure {
 /// Evaluates the forces of the current state into `w` (for the outputs before the first step).
 pub fn evaluate(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, w: &mut Work) {
     record_displacements(p, s, false, w);
-    bearing_forces(p, s, inp, tun, ramp, MagnetForces::Now, Hold::End, w);
+    bearing_forces(p, s, inp, tun, ramp, Evaluation::now(p, s), w);
     coils_and_sensors_outputs(p, s, inp, w);
 }
 
@@ -221,7 +223,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
     if !stepped {
         record_displacements(p, s, false, w);
     }
-    bearing_forces(p, s, inp, tun, ramp, MagnetForces::Now, Hold::End, w);
+    bearing_forces(p, s, inp, tun, ramp, Evaluation::now(p, s), w);
     Ok(())
 }
 
@@ -274,12 +276,15 @@ fn check_state(p: &Plant, s: &State, w: &Work) -> Result<(), StepFailure> {
 /// controller's zero-order hold has it.
 fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, h: f64, w: &mut Work) {
     let t0 = s.time;
+    // The configuration of the whole step (the steps end on every axis failure), for its end
+    // forces too: a failure at the step's end acts from the next step on.
+    let epoch = p.epoch(t0);
     let middle = t0 + 0.5 * h;
     record_displacements(p, s, true, w);
     super::coils::advance(p, s, inp, t0, middle, Hold::Start, w);
     set_speed(s, ramp, t0);
     gyroscopic_turn(p, s, 0.5 * h, w);
-    forces(p, s, inp, tun, ramp, Hold::Start, w);
+    forces(p, s, inp, tun, ramp, Hold::Start, epoch, w);
     drift(p, s, ramp, t0, h, w);
     s.time = t0 + h;
     record_displacements(p, s, false, w);
@@ -288,7 +293,7 @@ fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<Spe
     // Predict the end velocities with the start forces, evaluate the end forces with them (the
     // velocity-dependent forces need a consistent velocity), then correct by the difference.
     complete_velocities(p, s, ramp, t0, h, w, Completion::Predict);
-    forces(p, s, inp, tun, ramp, Hold::End, w);
+    forces(p, s, inp, tun, ramp, Hold::End, epoch, w);
     complete_velocities(p, s, ramp, t0, h, w, Completion::Correct);
     gyroscopic_turn(p, s, 0.5 * h, w);
     super::coils::advance_sensors(p, s, h, w);
@@ -437,12 +442,29 @@ pub(super) fn gap_displacement(p: &Plant, s: &State, m: usize) -> f64 {
 }
 
 /// The generalized forces of (4) in both planes, the axial forces and the spin acceleration, with
-/// the rotor at its recorded position `at`.
-fn forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, at: Hold, w: &mut Work) {
+/// the rotor at its recorded position `at`, in configuration `epoch`.
+#[allow(clippy::too_many_arguments)]
+fn forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, at: Hold, epoch: usize, w: &mut Work) {
     w.ga.fill(0.0);
     w.gb.fill(0.0);
-    bearing_forces(p, s, inp, tun, ramp, MagnetForces::Mean, at, w);
+    bearing_forces(p, s, inp, tun, ramp, Evaluation { magnets: MagnetForces::Mean, at, epoch }, w);
     rotor_forces(p, s, inp, tun, w);
+}
+
+/// What a force evaluation reads: which magnet forces, which recorded position, which
+/// configuration (which axes have failed).
+#[derive(Clone, Copy, Debug)]
+struct Evaluation {
+    magnets: MagnetForces,
+    at: Hold,
+    epoch: usize,
+}
+
+impl Evaluation {
+    /// At a communication point: the magnets' forces from their flux now, the rotor where it is.
+    fn now(p: &Plant, s: &State) -> Evaluation {
+        Evaluation { magnets: MagnetForces::Now, at: Hold::End, epoch: p.epoch(s.time) }
+    }
 }
 
 /// Which magnet forces a force evaluation uses.
@@ -455,13 +477,12 @@ enum MagnetForces {
 }
 
 /// The forces the outputs report: magnets (or linear bearings), retainer contacts, axial forces
-/// and the spin acceleration (adding the bearings' share to the generalized forces), with the
-/// rotor at its recorded position `at`; returns the friction torque.
-#[allow(clippy::too_many_arguments)]
-fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, magnets: MagnetForces, at: Hold, w: &mut Work) -> f64 {
-    radial_bearing_forces(p, s, tun, magnets, at, w);
-    let friction_torque = retainer_forces(p, s, at, w);
-    axial_forces(p, s, magnets, w);
+/// and the spin acceleration (adding the bearings' share to the generalized forces), as `e`
+/// says; returns the friction torque.
+fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, e: Evaluation, w: &mut Work) -> f64 {
+    radial_bearing_forces(p, s, tun, e, w);
+    let friction_torque = retainer_forces(p, s, e.at, w);
+    axial_forces(p, s, e.magnets, w);
     w.spin_acceleration = match ramp {
         Some(r) => r.acceleration(),
         None => {
@@ -477,10 +498,10 @@ fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: 
 
 /// Magnet (or linear-bearing) forces; the generalized force is the remainder F + s_b y over the
 /// stiffness s_b that the linear flow already carries.
-fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, magnets: MagnetForces, at: Hold, w: &mut Work) {
-    let epoch = p.epoch(s.time);
+fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, e: Evaluation, w: &mut Work) {
+    let (magnets, epoch) = (e.magnets, e.epoch);
     for (i, b) in p.radial.iter().enumerate() {
-        let recorded = if at == Hold::Start { &w.magnet_start } else { &w.magnet_end };
+        let recorded = if e.at == Hold::Start { &w.magnet_start } else { &w.magnet_end };
         let y = [recorded[4 * i], recorded[4 * i + 2]];
         let linear = matches!(p.settings.laws[i], super::BearingLaw::Linear { .. });
         let v = if linear { p.velocity(&b.row, s) } else { [0.0; 2] };
@@ -490,7 +511,7 @@ fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, magnets: MagnetFo
                 w.current[m] = b.magnet.current(s.flux[m], y[axis]);
                 w.current[m + 1] = b.magnet.current(s.flux[m + 1], -y[axis]);
             }
-            let failed = p.settings.axis_failure[2 * i + axis].is_some_and(|t| s.time >= t);
+            let failed = p.axis_failed(2 * i + axis, epoch);
             let force = match (&p.settings.laws[i], failed) {
                 (_, true) => 0.0,
                 (super::BearingLaw::Magnetic, false) => match magnets {

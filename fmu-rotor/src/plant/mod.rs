@@ -409,15 +409,26 @@ impl Plant {
             flows: Vec::new(),
             settings,
         };
-        plant.epochs = plant.settings.axis_failure.iter().flatten().copied().collect();
-        plant.epochs.sort_by(f64::total_cmp);
-        plant.epochs.dedup();
-        plant.flows = (0..=plant.epochs.len()).map(|e| [0, 1].map(|plane| plant.linear_flow(e, plane))).collect();
+        plant.schedule_axis_failures();
         plant.clocks = plant.clock_periods();
         plant.section_rows_t = plant.transposed_section_rows();
         let n = 4 * plant.radial.len();
         plant.magnets_of_bearing = (0..plant.radial.len()).map(|b| 4 * b..4 * b + 4).chain((0..plant.axial.len()).map(|j| n + 2 * j..n + 2 * j + 2)).collect();
         plant
+    }
+
+    /// Replaces the axis failure times (None: the axis works) and rebuilds what depends on them:
+    /// the configurations and their linear flows. A failure time already past acts at once.
+    pub fn set_axis_failures(&mut self, failures: Vec<Option<f64>>) {
+        self.settings.axis_failure = failures;
+        self.schedule_axis_failures();
+    }
+
+    fn schedule_axis_failures(&mut self) {
+        self.epochs = self.settings.axis_failure.iter().flatten().copied().collect();
+        self.epochs.sort_by(f64::total_cmp);
+        self.epochs.dedup();
+        self.flows = (0..=self.epochs.len()).map(|e| [0, 1].map(|plane| self.linear_flow(e, plane))).collect();
     }
 
     /// The configuration in force at time t: how many axis failures have happened.
