@@ -101,10 +101,10 @@ def test_branched_campaign_on_two_workers_equals_cases_run_one_by_one(campaign):
     csv = pd.read_csv(outcome.out / "signatures.csv")
     floats = [c for c in cols if table[c].dtype == np.float64]
     assert len(floats) > 40 and np.array_equal(csv[floats].to_numpy(), table[floats].to_numpy(), equal_nan=True)
-    # Branching used: 2 run-ins (the healthy operating point, and the axis failure's fixed
-    # parameters) for 6 cases.
+    # Branching used: 1 run-in (the healthy operating point; the axis failure is tunable too) for
+    # 6 cases.
     run_ins = (outcome.out / "run_ins.jsonl").read_text().splitlines()
-    assert len(run_ins) == 2
+    assert len(run_ins) == 1
 
 
 def test_failing_case_is_recorded_with_its_error_and_the_others_finish(campaign):
@@ -143,7 +143,7 @@ def test_killed_then_interrupted_campaign_resumes_to_the_same_table(campaign, tm
     lines = (out / "journal.jsonl").read_text().splitlines()
     assert len(lines) == len(plan.cases) == 6  # no case recorded twice: none was redone
     run_ins = (out / "run_ins.jsonl").read_text().splitlines()
-    assert len(run_ins) == 2  # each run-in computed once over the three runs
+    assert len(run_ins) == 1  # the run-in computed once over the three runs
     resumed = pd.read_parquet(out / "signatures.parquet")
     pd.testing.assert_frame_equal(resumed, reference, check_exact=True)
 
@@ -195,21 +195,15 @@ def test_large_spec_expands_to_its_grid(campaign):
     ops = len(spec.speeds_rpm) * math.prod(len(v) for v in spec.inputs.values())
     per_op = 1 + sum(len(f.get("targets", [None])) * len(f.get("severity", [1.0])) for f in spec.faults)
     assert len(plan.cases) == ops * per_op >= 200
-    failures = [f for f in spec.faults if f["kind"] == "axis_failure"]
-    axis_targets = sum(len(f["targets"]) for f in failures)
-    assert len(plan.groups) == ops * (1 + axis_targets)
+    # Every fault is tunable (the rotor FMU's axis failure too): one healthy run-in per operating point.
+    assert len(plan.groups) == ops
     t_branch = spec.settings.run_in
     for case in plan.cases:
-        fixed = case.group.start_values
+        assert not any(k.endswith("no_force") for k in case.group.start_values)
         if case.params["kind"] == "axis_failure":
             ax = case.params["target"]
-            assert fixed[f"{ax}.fault.no_force"] is True
-            assert fixed[f"{ax}.fault.t_fail"] == pytest.approx(t_branch, abs=1e-12)
-            assert case.inject == {}
-        else:
-            assert not any(k.endswith("no_force") for k in fixed)
-    shared = {c.group.id for c in plan.cases if c.params["kind"] != "axis_failure"}
-    assert len(shared) == ops  # every tunable fault branches from its operating point's healthy run-in
+            assert case.inject[f"{ax}.fault.no_force"] is True
+            assert case.inject[f"{ax}.fault.t_fail"] == pytest.approx(t_branch, abs=1e-12)
 
 
 def test_journal_drops_a_line_cut_short_by_a_kill(tmp_path):
