@@ -53,6 +53,9 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, t1: f64, hold: Hold, w: &mut Work) {
     let switching = !p.settings.averaged_amplifier;
     for (bearing, period) in p.clocks.iter().enumerate() {
+        if p.settings.laws.get(bearing).is_some_and(|law| matches!(law, super::BearingLaw::Linear { .. })) {
+            continue; // a radial bearing in the linear mode: its magnets take no part
+        }
         let magnets = p.bearing_magnets(bearing);
         for m in magnets.clone() {
             w.coil[m] = HeldCoil::new(p.magnet(m).0, held(w, hold, m));
