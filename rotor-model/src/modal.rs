@@ -127,7 +127,13 @@ impl ModalBasis {
                     v.iter_mut().zip(c).for_each(|(vi, ci)| *vi -= proj * ci);
                 }
             }
-            if fe.mass.inner(&v, &v).sqrt() > 1e-8 * norm0 {
+            let norm = fe.mass.inner(&v, &v).sqrt();
+            if norm > 1e-8 * norm0 {
+                // Scaled like the eigenmodes (v^T M v = m0), so that the reduced mass matrix
+                // stays well conditioned for its Cholesky factor however small the static
+                // response was.
+                let scale = self.modal_mass.sqrt() / norm;
+                v.iter_mut().for_each(|vi| *vi *= scale);
                 mass_columns.push(mass_times(&fe.mass, &v));
                 columns.push(v);
             }

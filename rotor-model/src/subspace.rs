@@ -50,7 +50,10 @@ pub fn lowest_eigenpairs(stiffness: &SymBand, mass: &SymBand, count: usize) -> R
     let n = stiffness.nrows();
     assert!(count >= 1 && count <= n, "asked for {count} of {n} eigenpairs");
     let p = (2 * count).min(count + 8);
-    if p >= n {
+    // A block of more than half the space converges no faster than the dense solution costs, and
+    // its upper vectors, driven towards the lowest modes at ratios down to 1e-10 per iteration,
+    // lose their independence in round-off.
+    if 2 * p >= n {
         return dense_lowest(stiffness, mass, count);
     }
     let sigma = spectral_shift(stiffness.trace(), mass.trace())?;

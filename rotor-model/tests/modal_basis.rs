@@ -207,3 +207,17 @@ fn static_modes_reproduce_a_static_load_at_an_amb_exactly() {
         assert!(rel(u_plain, exact[(2 * node, 0)]) > 1e-4, "the check must discriminate");
     }
 }
+
+/// Many kept modes with static modes: the test stand with K = 40 eigenmodes, where the static
+/// responses at its sections add little beyond them. The dependent ones are dropped, the rest
+/// scaled to the modal mass, and the Rayleigh-Ritz basis stays M-orthonormal.
+#[test]
+fn static_modes_on_top_of_many_eigenmodes_keep_the_basis_orthonormal() {
+    let text = include_str!("../../examples/test-stand.toml").replace("modes = 8", "modes = 40");
+    let machine = machine::Machine::from_toml(&text).unwrap();
+    let (fe, basis) = basis(&machine);
+    assert!(basis.len() >= 40, "{} basis vectors", basis.len());
+    let m = basis.project(&fe.mass);
+    let err = max_abs_off_identity(&m, fe.total_mass);
+    assert!(err < 1e-10, "Phi^T M Phi deviates from m0 I by {err:e}");
+}
