@@ -1,8 +1,6 @@
 //! Value-reference lookup and the per-variable rules of fmi2Set* (spec 2.2.7 and the
 //! state machine of 4.2.4), from the model's variable table.
 
-use std::collections::HashMap;
-
 use model_description::{Causality, Initial, ModelDescription, VarType, Variability, VariableKind};
 
 use crate::state::Phase;
@@ -21,8 +19,51 @@ pub struct VarInfo {
 /// The table indexed by (type, value reference).
 #[derive(Debug, Clone)]
 pub struct VariableIndex {
-    by_ref: HashMap<(VarType, u32), usize>,
+    /// Per type (in the order of [`type_slot`]), value reference -> position in `vars`.
+    by_ref: [RefLookup; 4],
     vars: Vec<VarInfo>,
+}
+
+/// Value reference -> table position for one type: a direct table when the references are
+/// dense (one indexing per get or set, the usual case: references numbered from 0), else a
+/// sorted list searched by bisection.
+#[derive(Debug, Clone)]
+enum RefLookup {
+    /// `table[vr]` is the position plus one (0: no variable).
+    Dense(Vec<u32>),
+    Sorted(Vec<(u32, usize)>),
+}
+
+impl RefLookup {
+    fn new(mut pairs: Vec<(u32, usize)>) -> RefLookup {
+        pairs.sort_unstable();
+        let largest = pairs.last().map_or(0, |&(vr, _)| vr as usize);
+        if largest <= 16 * pairs.len() + 1024 {
+            let mut table = vec![0u32; largest + 1];
+            for &(vr, i) in &pairs {
+                table[vr as usize] = i as u32 + 1;
+            }
+            RefLookup::Dense(table)
+        } else {
+            RefLookup::Sorted(pairs)
+        }
+    }
+
+    fn get(&self, vr: u32) -> Option<usize> {
+        match self {
+            RefLookup::Dense(table) => table.get(vr as usize).and_then(|&i| i.checked_sub(1)).map(|i| i as usize),
+            RefLookup::Sorted(pairs) => pairs.binary_search_by_key(&vr, |&(r, _)| r).ok().map(|k| pairs[k].1),
+        }
+    }
+}
+
+fn type_slot(t: VarType) -> usize {
+    match t {
+        VarType::Real => 0,
+        VarType::Integer => 1,
+        VarType::Boolean => 2,
+        VarType::String => 3,
+    }
 }
 
 fn type_name(t: VarType) -> &'static str {
@@ -37,10 +78,10 @@ fn type_name(t: VarType) -> &'static str {
 impl VariableIndex {
     /// Indexes a validated table.
     pub fn new(md: &ModelDescription) -> Self {
-        let mut by_ref = HashMap::new();
+        let mut refs: [Vec<(u32, usize)>; 4] = Default::default();
         let mut vars = Vec::with_capacity(md.variables.len());
         for (i, v) in md.variables.iter().enumerate() {
-            by_ref.insert((v.var_type(), v.value_reference), i);
+            refs[type_slot(v.var_type())].push((v.value_reference, i));
             let (min, max) = match &v.kind {
                 VariableKind::Real { min, max, .. } => (*min, *max),
                 VariableKind::Integer { min, max, .. } => (min.map(f64::from), max.map(f64::from)),
@@ -55,13 +96,13 @@ impl VariableIndex {
                 max,
             });
         }
-        VariableIndex { by_ref, vars }
+        VariableIndex { by_ref: refs.map(RefLookup::new), vars }
     }
 
     /// The variable of type `t` with value reference `vr`, or an error naming the reference.
     pub fn get(&self, t: VarType, vr: u32) -> Result<&VarInfo, String> {
-        match self.by_ref.get(&(t, vr)) {
-            Some(&i) => Ok(&self.vars[i]),
+        match self.by_ref[type_slot(t)].get(vr) {
+            Some(i) => Ok(&self.vars[i]),
             None => Err(format!("value reference {vr} names no {} variable of this FMU", type_name(t))),
         }
     }
@@ -159,6 +200,16 @@ mod tests {
         for p in [Phase::StepFailed, Phase::Terminated, Phase::Error, Phase::Fatal] {
             assert!(!settable(&v, p), "{p:?}");
         }
+    }
+
+    #[test]
+    fn value_references_resolve_densely_numbered_or_sparse() {
+        let dense = super::RefLookup::new(vec![(2, 7), (0, 5), (1, 6)]);
+        assert!(matches!(dense, super::RefLookup::Dense(_)));
+        assert_eq!([0, 1, 2, 3, 99].map(|vr| dense.get(vr)), [Some(5), Some(6), Some(7), None, None]);
+        let sparse = super::RefLookup::new(vec![(4_000_000_000, 1), (3, 0), (70_000, 2)]);
+        assert!(matches!(sparse, super::RefLookup::Sorted(_)));
+        assert_eq!([3, 70_000, 4_000_000_000, 4, u32::MAX].map(|vr| sparse.get(vr)), [Some(0), Some(2), Some(1), None, None]);
     }
 
     #[test]
