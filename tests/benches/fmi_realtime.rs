@@ -43,7 +43,7 @@ fn main() {
     println!("{:<44} {:>10} {:>16}", "FMUs through fmi2 (10 kHz communication)", "x realtime", "us per step");
     for (name, example) in [("test stand", "test-stand"), ("RSM", "rsm")] {
         for averaged in [false, true] {
-            let mut runs: Vec<(f64, f64)> = (0..5).map(|_| real_time_factor(example, averaged, 0.3)).collect();
+            let mut runs: Vec<(f64, f64)> = (0..5).map(|_| real_time_factor(example, averaged, 2.0)).collect();
             runs.sort_by(|x, y| x.0.total_cmp(&y.0));
             let (rtf, per_step) = runs[2];
             let amp = if averaged { "averaged" } else { "switching" };
