@@ -337,7 +337,7 @@ fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
     }
     if w.gyro_angle != angle {
         for (j, lambda) in p.gyroscopic_values.iter().enumerate() {
-            (w.gyro_sin[j], w.gyro_cos[j]) = (angle * lambda).sin_cos();
+            (w.gyro_sin[j], w.gyro_cos[j]) = small_angle_sin_cos(angle * lambda);
         }
         w.gyro_angle = angle;
     }
@@ -349,6 +349,26 @@ fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
         w.xb[j] = x * sin + y * cos;
     }
     p.gyroscopic_vectors_t.transpose_mul2(&w.xa, &w.xb, &mut s.va, &mut s.vb);
+}
+
+/// sin and cos of an angle; below 0.25 rad (the gyroscopic turns of a step are far smaller) by
+/// their Taylor series to x^15 and x^16, whose remainder (below 1e-24) is far under a rounding
+/// error, at a fraction of the library's cost; beyond, the library's.
+fn small_angle_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() >= 0.25 {
+        return x.sin_cos();
+    }
+    // Horner in x^2: sin = x (1 - x^2 / (2 3) (1 - x^2 / (4 5) (1 - ...))),
+    // cos = 1 - x^2 / (1 2) (1 - x^2 / (3 4) (1 - ...)).
+    const SIN: [f64; 7] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0, 1.0 / 156.0, 1.0 / 210.0];
+    const COS: [f64; 7] = [1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0, 1.0 / 182.0, 1.0 / 240.0];
+    let x2 = x * x;
+    let (mut sin, mut cos) = (1.0, 1.0);
+    for k in (0..7).rev() {
+        sin = 1.0 - x2 * SIN[k] * sin;
+        cos = 1.0 - x2 * COS[k] * cos;
+    }
+    (x * sin, 1.0 - 0.5 * x2 * cos)
 }
 
 fn set_speed(s: &mut State, ramp: Option<SpeedRamp>, t: f64) {
@@ -641,3 +661,17 @@ fn apply_sensor_faults(p: &Plant, s: &mut State, tun: &Tunables) {
     }
 }
 
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn small_angle_sin_cos_matches_the_library_to_rounding() {
+        for i in -1000..=1000 {
+            let x = 0.2499 * i as f64 / 1000.0 + 1e-7 * (i as f64).sin();
+            let (s, c) = super::small_angle_sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            assert!((s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs(), "sin {x}: {s} vs {s0}");
+            assert!((c - c0).abs() <= 2.0 * f64::EPSILON, "cos {x}: {c} vs {c0}");
+            assert!((s * s + c * c - 1.0).abs() <= 4.0 * f64::EPSILON, "rotation at {x}");
+        }
+    }
+}

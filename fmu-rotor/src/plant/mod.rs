@@ -62,11 +62,14 @@ impl Square {
     /// is the sum of the rows scaled by the components of x (no reductions, so the compiler keeps
     /// the updates in vector registers). For any A this is out += s A^T x.
     pub fn symmetric_mul_add2(&self, [sx, sy]: [f64; 2], x: &[f64], y: &[f64], out_x: &mut [f64], out_y: &mut [f64]) {
-        for ((row, &xi), &yi) in self.data.chunks_exact(self.n).zip(x).zip(y) {
-            let (cx, cy) = (sx * xi, sy * yi);
-            for ((ox, oy), a) in out_x.iter_mut().zip(out_y.iter_mut()).zip(row) {
-                *ox += cx * a;
-                *oy += cy * a;
+        let n = self.n;
+        let (x, y, out_x, out_y) = (&x[..n], &y[..n], &mut out_x[..n], &mut out_y[..n]);
+        for (i, row) in self.data.chunks_exact(n).enumerate() {
+            let (cx, cy) = (sx * x[i], sy * y[i]);
+            let row = &row[..n];
+            for j in 0..n {
+                out_x[j] += cx * row[j];
+                out_y[j] += cy * row[j];
             }
         }
     }
