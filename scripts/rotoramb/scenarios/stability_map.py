@@ -135,7 +135,9 @@ def simulate_map(ctx: Context, machine: Machine, settings: MapSettings, label: s
     else:
         import multiprocessing as mp
 
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as pool:
+        # Fresh worker interpreters: forking a process that holds threads (Dask, pyarrow) or large
+        # address-space reservations is unsafe, and can fail with ENOMEM.
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
             for k, r in enumerate(pool.map(_one_point, jobs, chunksize=1)):
                 out.append(r)
                 bar((k + 1) / len(jobs))
