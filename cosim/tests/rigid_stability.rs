@@ -16,7 +16,7 @@ const T2: f64 = 1e-4;
 
 /// The rotor's internal step. At B_dif = 1 A s/m the upper edge is set by a phase margin of about
 /// 0.005 rad at the loop's 300 rad/s, so even the integrator's second-order phase error,
-/// (omega h)^2 ~ 2e-4 rad at the default step of 50 us, moves that edge by about 4%; at 10 us it
+/// (omega h)^2 ~ 2e-4 rad at a step of 50 us (the default is 100 us), moves that edge by about 4%; at 10 us it
 /// is within 2% (and it converges to the analytic edge as the step shrinks).
 const T1: f64 = 2e-5;
 const MAX_STEP: f64 = 1e-5;
