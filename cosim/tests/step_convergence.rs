@@ -13,11 +13,13 @@
 //! out only over long windows.
 
 use cosim::Coupled;
+use rotor_model::response::harmonic;
 
 const MACHINE: &str = include_str!("../../examples/test-stand.toml");
 const H: f64 = 1e-4;
 
-/// The 1x amplitude (m) of the upper AMB's y displacement, and the fit's residual RMS (m).
+/// The 1x amplitude (m) of the upper AMB's y displacement over six revolutions of the steady
+/// state (its mean removed, then fitted in the spin angle), and the fit's residual RMS (m).
 fn synchronous_amplitude(max_step: f64) -> (f64, f64) {
     let mut c = Coupled::new(MACHINE).unwrap();
     c.rotor.set_flag("spin.prescribed", true).unwrap();
@@ -33,26 +35,17 @@ fn synchronous_amplitude(max_step: f64) -> (f64, f64) {
     for _ in 0..settle {
         c.step(H).unwrap();
     }
-    let (mut sums, mut samples) = ([0.0; 5], Vec::with_capacity(window));
+    let (mut phi, mut y) = (Vec::with_capacity(window), Vec::with_capacity(window));
     for _ in 0..window {
         c.step(H).unwrap();
-        let phi = c.rotor.get("spin.angle").unwrap();
-        let y = c.rotor.get("upper.y.displacement").unwrap();
-        samples.push((phi, y));
+        phi.push(c.rotor.get("spin.angle").unwrap());
+        y.push(c.rotor.get("upper.y.displacement").unwrap());
     }
-    // Least squares y = m + p cos(phi) + q sin(phi) over whole revolutions (orthogonal basis).
-    let n = samples.len() as f64;
-    for &(phi, y) in &samples {
-        sums[0] += y;
-        sums[1] += y * phi.cos();
-        sums[2] += y * phi.sin();
-    }
-    let (mean, p, q) = (sums[0] / n, 2.0 * sums[1] / n, 2.0 * sums[2] / n);
-    for &(phi, y) in &samples {
-        let r = y - mean - p * phi.cos() - q * phi.sin();
-        sums[3] += r * r;
-    }
-    (p.hypot(q), (sums[3] / n).sqrt())
+    let mean = y.iter().sum::<f64>() / y.len() as f64;
+    y.iter_mut().for_each(|v| *v -= mean);
+    let (amplitude, phase) = harmonic(&phi, &y, 1.0);
+    let residual = phi.iter().zip(&y).map(|(p, v)| (v - amplitude * (p + phase).cos()).powi(2)).sum::<f64>() / y.len() as f64;
+    (amplitude, residual.sqrt())
 }
 
 #[test]

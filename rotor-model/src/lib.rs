@@ -2,7 +2,7 @@
 //! from a machine file ([`fe`]) into banded matrices ([`band`]), reduced to the modal basis
 //! ([`modal`], with the banded eigen-solver of [`subspace`]) and the matrices of the modal
 //! equations (4) ([`matrices`]), with the whirl frequencies and Campbell diagram ([`campbell`]) and
-//! a modal report ([`report`]).
+//! a modal report ([`report`]); [`response`] reads a computed response (its 1x).
 
 pub mod band;
 pub mod beam;
@@ -11,6 +11,7 @@ pub mod fe;
 pub mod matrices;
 pub mod modal;
 pub mod report;
+pub mod response;
 pub mod subspace;
 
 pub use band::SymBand;

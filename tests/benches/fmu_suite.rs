@@ -18,6 +18,7 @@ use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::Causality;
 use fmi::traits::FmiImport;
 use integration_tests::{root, Fmu};
+use rotor_model::response::harmonic;
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -289,22 +290,6 @@ fn linear_run(rotor: &Fmu, max_step: Option<f64>) -> (f64, f64, Vec<f64>) {
         inst.get_real(&vrs, &mut record[(k + 1) * vrs.len()..(k + 2) * vrs.len()]).expect("fmi2GetReal");
     }
     (total.elapsed().as_secs_f64(), stepping.elapsed().as_secs_f64(), record)
-}
-
-/// Amplitude and phase of x = A cos(w t + phase), least squares on cos and sin over the samples.
-fn harmonic(t: &[f64], x: &[f64], w: f64) -> (f64, f64) {
-    let (mut cc, mut ss, mut cs, mut xc, mut xs) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (&ti, &xi) in t.iter().zip(x) {
-        let (s, c) = (w * ti).sin_cos();
-        cc += c * c;
-        ss += s * s;
-        cs += c * s;
-        xc += xi * c;
-        xs += xi * s;
-    }
-    let det = cc * ss - cs * cs;
-    let (a, b) = ((xc * ss - xs * cs) / det, (xs * cc - xc * cs) / det);
-    (a.hypot(b), (-b).atan2(a))
 }
 
 /// The 1x amplitude and phase of each recorded output over the last quarter second.

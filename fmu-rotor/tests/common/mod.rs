@@ -1,6 +1,7 @@
 //! A small horizontal test rotor and helpers to drive the rotor FMU's model from Rust.
 #![allow(dead_code)]
 
+pub use rotor_model::response::harmonic;
 use fmu_rotor::RotorFmu;
 
 /// A 0.8 m, 40 mm steel shaft with a disk, on two radial AMB, with sensors and retainers.
@@ -91,23 +92,4 @@ pub fn run(f: &mut RotorFmu, t0: f64, duration: f64, h: f64, mut record: impl Fn
         record(t, f);
     }
     t
-}
-
-/// Amplitude and phase (rad) of the component at angular frequency w of samples (t, x), by least
-/// squares on cos and sin over the samples (which should span whole periods).
-pub fn harmonic(t: &[f64], x: &[f64], w: f64) -> (f64, f64) {
-    let (mut cc, mut ss, mut cs, mut xc, mut xs) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (&ti, &xi) in t.iter().zip(x) {
-        let (s, c) = (w * ti).sin_cos();
-        cc += c * c;
-        ss += s * s;
-        cs += c * s;
-        xc += xi * c;
-        xs += xi * s;
-    }
-    let det = cc * ss - cs * cs;
-    let a = (xc * ss - xs * cs) / det;
-    let b = (xs * cc - xc * cs) / det;
-    // x = a cos(wt) + b sin(wt) = A cos(wt + phase).
-    (a.hypot(b), (-b).atan2(a))
 }
