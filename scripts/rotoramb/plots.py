@@ -38,6 +38,16 @@ def read_critical(critical_csv: str | os.PathLike) -> list[dict]:
         ]
 
 
+def save(fig, png) -> Path:
+    """Lays the figure out, writes it to `png` (making its folder) and closes it."""
+    png = Path(png)
+    fig.tight_layout()
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png)
+    plt.close(fig)
+    return png
+
+
 def plot_campbell(campbell_csv, critical_csv, png, title: str | None = None, max_modes: int | None = None) -> Path:
     """The Campbell diagram: whirl frequency against speed for every mode (forward solid,
     backward dashed), the 1x line, and the critical speeds marked where they cross it."""
@@ -72,12 +82,7 @@ def plot_campbell(campbell_csv, critical_csv, png, title: str | None = None, max
     ax.set_title(title or "Campbell diagram (solid: forward whirl, dashed: backward)")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", fontsize=8, ncol=2)
-    fig.tight_layout()
-    png = Path(png)
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png)
-    plt.close(fig)
-    return png
+    return save(fig, png)
 
 
 def plot_signals(time: np.ndarray, signals: Mapping[str, np.ndarray], png, ylabel: str = "", scale: float = 1.0,
@@ -95,12 +100,7 @@ def plot_signals(time: np.ndarray, signals: Mapping[str, np.ndarray], png, ylabe
         ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    png = Path(png)
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png)
-    plt.close(fig)
-    return png
+    return save(fig, png)
 
 
 def plot_orbit(y: np.ndarray, z: np.ndarray, png, scale: float = 1e6, clearance: float | None = None,
@@ -117,9 +117,4 @@ def plot_orbit(y: np.ndarray, z: np.ndarray, png, scale: float = 1e6, clearance:
     if title:
         ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    png = Path(png)
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png)
-    plt.close(fig)
-    return png
+    return save(fig, png)

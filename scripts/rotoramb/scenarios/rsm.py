@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import fmus
 from ..cosim import cosimulate
-from ..plots import plot_orbit, read_critical
+from ..plots import plot_orbit, read_critical, save
 from .common import Context, Machine, quantity, write_csv, write_machine, write_summary
 from .signatures import subsync_rms
 
@@ -105,11 +105,7 @@ def _plot_spectra(png, curves: dict, title: str, fmax: float = 200.0):
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png)
-    plt.close(fig)
-    return png
+    return save(fig, png)
 
 
 def _generator_range(m: Machine) -> tuple[float, float]:

@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import fmus
 from ..cosim import cosimulate
-from ..plots import read_critical
+from ..plots import read_critical, save
 from .common import Context, Machine, write_csv, write_machine, write_summary
 from .rigid import dynamic_stiffness
 
@@ -241,11 +241,7 @@ def _plot(png: Path, machine: Machine, b_name, centres, amax, crit, lo, hi, ampl
     ax.set_title(f"{machine.name}: run-up, max amplitude at the {b_name} AMB ({amplifier} amplifiers, B_dif = {B:g})")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png)
-    plt.close(fig)
-    return png
+    return save(fig, png)
 
 
 def _plot_time(png: Path, t, n, y, z, b_name, name) -> Path:
@@ -263,7 +259,4 @@ def _plot_time(png: Path, t, n, y, z, b_name, name) -> Path:
     a2.set_xlabel("time (s)")
     a2.grid(True, alpha=0.3)
     a1.set_title(f"{name}: run-up")
-    fig.tight_layout()
-    fig.savefig(png)
-    plt.close(fig)
-    return png
+    return save(fig, png)

@@ -285,8 +285,6 @@ def _plot(png: Path, table: list[dict], ambs: list[str], faults: list[str], titl
     ax.set_title(title)
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png)
-    plt.close(fig)
-    return png
+    from ..plots import save
+
+    return save(fig, png)

@@ -224,11 +224,9 @@ def plot_map(png: Path, machine: Machine, a_values, b_values, sim: np.ndarray, t
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=8, loc="lower right")
     del cs
-    fig.tight_layout()
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png)
-    plt.close(fig)
-    return png
+    from ..plots import save
+
+    return save(fig, png)
 
 
 def run(ctx: Context, amplifier: str = "switching") -> dict:
