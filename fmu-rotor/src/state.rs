@@ -230,6 +230,7 @@ impl RotorState {
             w.put_f64s(v);
         }
         w.put_f64(k.spin_acceleration);
+        w.put_f64(k.last_step);
         w.put_f64s(&k.contact.iter().flat_map(|c| [c.force[0], c.force[1], c.normal, c.torque]).collect::<Vec<_>>());
     }
 
@@ -302,8 +303,10 @@ impl RotorState {
         };
         let (current, voltage, radial_force, axial_force) = (r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?);
         let spin_acceleration = r.f64()?;
+        let last_step = r.f64()?;
         let contact = r.f64s()?.chunks_exact(4).map(|c| Contact { force: [c[0], c[1]], normal: c[2], torque: c[3] }).collect();
-        let work = Work::restored(plant.a.len(), current, voltage, radial_force, axial_force, contact, spin_acceleration);
+        let mut work = Work::restored(plant.a.len(), current, voltage, radial_force, axial_force, contact, spin_acceleration);
+        work.last_step = last_step;
         Ok(RotorState { config, tunables, inputs, plant, work, initialized, start_time })
     }
 }

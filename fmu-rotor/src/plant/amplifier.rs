@@ -47,6 +47,26 @@ impl Level {
         }
     }
 
+    /// The sign of the level's voltage.
+    pub fn sign(self) -> f64 {
+        match self {
+            Level::Off => 0.0,
+            Level::Plus => 1.0,
+            Level::Minus => -1.0,
+        }
+    }
+
+    /// The level of a voltage's sign.
+    pub fn from_sign(sign: f64) -> Level {
+        if sign > 0.0 {
+            Level::Plus
+        } else if sign < 0.0 {
+            Level::Minus
+        } else {
+            Level::Off
+        }
+    }
+
     pub fn from_code(code: u8) -> Option<Level> {
         match code {
             0 => Some(Level::Off),
@@ -70,6 +90,7 @@ impl Amplifier {
     }
 
     /// The feedback error e = R_fb (I_m - I_cc) (V).
+    #[inline(always)]
     pub fn error(&self, current: f64, command: f64) -> f64 {
         self.r_fb * (current - command)
     }
@@ -77,14 +98,22 @@ impl Amplifier {
     /// The switching law, evaluated at a clock tick with the error `e` now and `previous` at the
     /// last tick.
     pub fn switch(&self, level: Level, e: f64, previous: f64) -> Level {
-        let leaving = e.abs() > previous.abs();
-        match level {
-            Level::Off if e < -self.dead_zone && leaving => Level::Plus,
-            Level::Off if e > self.dead_zone && leaving => Level::Minus,
-            Level::Plus if e > self.dead_zone => Level::Off,
-            Level::Minus if e < -self.dead_zone => Level::Off,
-            unchanged => unchanged,
-        }
+        Level::from_sign(self.switch_sign(level.sign(), e, previous))
+    }
+
+    /// [`Amplifier::switch`] on the level's sign (-1, 0, +1), in arithmetic without branches
+    /// (so that the magnets of a bearing switch together in vector lanes). With the conditions as
+    /// 0 or 1 (below: e < -dU, above: e > dU, leaving: |e| grew since the last tick): from Off,
+    /// leaving (below - above), on to Plus below the dead zone or to Minus above it while the
+    /// error grows; from Plus, 1 - above; from Minus, below - 1 (off once the error has crossed
+    /// the dead zone on the other side).
+    #[inline(always)]
+    pub fn switch_sign(&self, level: f64, e: f64, previous: f64) -> f64 {
+        let below = if e < -self.dead_zone { 1.0 } else { 0.0 };
+        let above = if e > self.dead_zone { 1.0 } else { 0.0 };
+        let leaving = if e.abs() > previous.abs() { 1.0 } else { 0.0 };
+        let (plus, minus) = (level.max(0.0), (-level).max(0.0));
+        (1.0 - plus - minus) * leaving * (below - above) + plus * (1.0 - above) + minus * (below - 1.0)
     }
 
     /// The voltage of a level (V).

@@ -9,7 +9,7 @@
 //! integrated exactly too: unsaturated, dPsi/dt = w_bw (L I_cc - Psi); saturated, U = +/-Umax.
 //! The coil current cannot reverse: the flux stops at zero.
 
-use super::amplifier::Amplifier;
+use super::amplifier::{Amplifier, Level};
 use super::integrator::{Hold, Work};
 use super::{Inputs, Plant, State};
 use std::ops::Range;
@@ -50,7 +50,8 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
 /// depend on the gap, so the force must follow the flux the coil had during the interval, at the
 /// position it was held at. With the rotor held the coils do not interact: the magnets of each
 /// bearing run together through the ticks of their amplifier's clock.
-pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, t1: f64, hold: Hold, w: &mut Work) {
+pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, hold: Hold, w: &mut Work) {
+    let t1 = t0 + duration;
     let switching = !p.settings.averaged_amplifier;
     for (bearing, period) in p.clocks.iter().enumerate() {
         if p.settings.laws.get(bearing).is_some_and(|law| matches!(law, super::BearingLaw::Linear { .. })) {
@@ -63,39 +64,36 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, t1: f64, hold: H
         match (*period, p.magnet(magnets.start).1) {
             (Some(period), Some(amp)) if switching => advance_clocked(amp, s, inp, bearing, magnets, period, t0, t1, w),
             _ => {
-                let relaxation = w.relaxation.of(p.settings.amplifier_bandwidth, t1 - t0);
+                let relaxation = w.relaxation.of(p.settings.amplifier_bandwidth, duration);
                 for m in magnets {
-                    advance_continuous(p, s, inp, m, t1 - t0, &relaxation, w);
+                    advance_continuous(p, s, inp, m, duration, &relaxation, w);
                 }
             }
         }
     }
 }
 
-/// A coil with the rotor held at one position over a half step: its flux update and force, and
-/// the force impulse accumulated so far.
+/// A coil with the rotor held at one position over a half step: its inductance and the factors
+/// of its flux update and force.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct HeldCoil {
     inductance: f64,
+    inverse_inductance: f64,
     /// R / L (1/s).
     rate: f64,
     /// F = k Psi^2: with I = Psi / L, F = C (Psi / (L (S0 - y)))^2.
     force_coefficient: f64,
-    /// The flux update over one whole clock tick.
-    whole_tick: FluxUpdate,
-    /// The force at the latest event (N) and its integral since the half step began (N s).
-    force: f64,
-    impulse: f64,
 }
 
 impl HeldCoil {
     fn new(magnet: &super::magnet::Magnet, y: f64) -> HeldCoil {
         let inductance = magnet.inductance(y);
+        let inverse_inductance = 1.0 / inductance;
         HeldCoil {
             inductance,
-            rate: magnet.resistance / inductance,
-            force_coefficient: magnet.force(1.0 / inductance, y),
-            ..Default::default()
+            inverse_inductance,
+            rate: magnet.resistance * inverse_inductance,
+            force_coefficient: magnet.force(inverse_inductance, y),
         }
     }
 
@@ -105,8 +103,7 @@ impl HeldCoil {
 
     /// The exact flux update over dt under a held voltage.
     fn update(&self, dt: f64) -> FluxUpdate {
-        let decay = decay(self.rate * dt);
-        FluxUpdate { decay, gain: (1.0 - decay) / self.rate }
+        FluxUpdate::of(self.rate, dt)
     }
 }
 
@@ -119,6 +116,12 @@ struct FluxUpdate {
 }
 
 impl FluxUpdate {
+    /// The update over dt of a coil with R / L = `rate`.
+    fn of(rate: f64, dt: f64) -> FluxUpdate {
+        let decay = decay(rate * dt);
+        FluxUpdate { decay, gain: (1.0 - decay) / rate }
+    }
+
     /// The flux after the update under the voltage u; the current cannot reverse.
     fn apply(&self, flux: f64, u: f64) -> f64 {
         (flux * self.decay + u * self.gain).max(0.0)
@@ -135,22 +138,14 @@ fn held(w: &Work, hold: Hold, m: usize) -> f64 {
 
 /// The magnets of one bearing through the ticks of their amplifier's clock (period `period`)
 /// from t0 to t1: each level's voltage holds between ticks; at each tick the switching law acts
-/// on the current then. The flux update over a whole tick is computed once per half step. Times
-/// within 1e-6 periods count as equal (the master's time, a sum of step sizes, drifts from the
-/// clock's grid by round-off): a tick that close to t1 falls on t1, with no sliver after it.
+/// on the current then. Times within 1e-6 periods count as equal (the master's time, a sum of
+/// step sizes, drifts from the clock's grid by round-off): a tick that close to t1 falls on t1,
+/// with no sliver after it. Compiled also for AVX2 (chosen at run time), where a bearing's four
+/// magnets fill one vector register; the arithmetic is the same, so are the results.
 #[allow(clippy::too_many_arguments)]
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize, magnets: Range<usize>, period: f64, t0: f64, t1: f64, w: &mut Work) {
-    let coils = &mut w.coil[magnets.clone()];
-    let flux = &mut s.flux[magnets.clone()];
-    let level = &mut s.level[magnets.clone()];
-    let voltage = &mut w.voltage[magnets.clone()];
-    let last_error = &mut s.last_error[magnets.clone()];
-    let delayed = &mut s.delayed[magnets.clone()];
-    let commands = &inp.current_command[magnets.clone()];
-    for (c, &psi) in coils.iter_mut().zip(flux.iter()) {
-        c.whole_tick = c.update(period);
-        c.force = c.force(psi);
-    }
+    let mut bank = ClockedBank::load(amp, &w.coil[magnets.clone()], s, inp, magnets.clone(), period);
     let snap = 1e-6 * period;
     let mut ticks = s.ticks[bearing];
     let mut t = t0;
@@ -159,33 +154,132 @@ fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize,
         let next = if (due - t1).abs() <= snap { t1 } else { t1.min(due) }.max(t);
         if next > t {
             let dt = next - t;
-            let whole = (dt - period).abs() <= snap;
-            for (((c, psi), l), u) in coils.iter_mut().zip(flux.iter_mut()).zip(level.iter()).zip(voltage.iter_mut()) {
-                let update = if whole { c.whole_tick } else { c.update(dt) };
-                *u = amp.voltage(*l);
-                *psi = update.apply(*psi, *u);
-                let after = c.force(*psi);
-                c.impulse += 0.5 * (c.force + after) * dt;
-                c.force = after;
+            if (dt - period).abs() <= snap {
+                bank.hold_whole_tick();
+            } else {
+                bank.hold(dt);
             }
         }
         t = next;
         if t >= due - snap {
             ticks += 1;
-            let magnets = coils.iter().zip(flux.iter()).zip(level.iter_mut()).zip(last_error.iter_mut()).zip(delayed.iter_mut()).zip(commands);
-            for (((((c, psi), l), last), ring), &command) in magnets {
-                let e = amp.error(psi / c.inductance, delayed_command(ring, command, ticks));
-                *l = amp.switch(*l, e, *last);
-                *last = e;
+            if amp.delay_ticks > 0 {
+                for (k, m) in magnets.clone().enumerate() {
+                    bank.command[k] = delayed_command(&mut s.delayed[m], inp.current_command[m], ticks);
+                }
             }
+            bank.switch(amp);
         }
         if next >= t1 {
             break;
         }
     }
     s.ticks[bearing] = ticks;
-    for (c, mean) in coils.iter_mut().zip(&mut w.mean_magnet_force[magnets]) {
-        *mean = std::mem::take(&mut c.impulse) / (t1 - t0);
+    bank.store(s, magnets, t1 - t0, w);
+}
+
+/// The most magnets one bearing has (the four of a radial AMB; an axial AMB's two leave lanes
+/// empty, which stay at zero flux and never switch).
+const LANES: usize = 4;
+
+/// The magnets of one bearing over a clocked half step, as lanes of equal-length arrays (which
+/// the compiler turns into vector instructions): flux, held voltage level (-1, 0, +1), the flux
+/// update of a whole tick, and the running integral of Psi^2 for the mean force.
+#[derive(Clone, Copy, Debug, Default)]
+struct ClockedBank {
+    flux: [f64; LANES],
+    level: [f64; LANES],
+    last_error: [f64; LANES],
+    command: [f64; LANES],
+    rate: [f64; LANES],
+    inverse_inductance: [f64; LANES],
+    force_coefficient: [f64; LANES],
+    tick_decay: [f64; LANES],
+    tick_gain: [f64; LANES],
+    /// Psi^2 at the latest event, and twice the integral of Psi^2 since the half step began.
+    square: [f64; LANES],
+    twice_integral: [f64; LANES],
+    /// The voltage of the latest interval (V).
+    voltage: [f64; LANES],
+    u_max: f64,
+    period: f64,
+}
+
+impl ClockedBank {
+    #[inline(always)]
+    fn load(amp: &Amplifier, coils: &[HeldCoil], s: &State, inp: &Inputs, magnets: Range<usize>, period: f64) -> ClockedBank {
+        // Empty lanes: no flux, no voltage, any positive R / L (their updates stay finite).
+        let mut bank = ClockedBank { u_max: amp.u_max, period, rate: [1.0; LANES], ..Default::default() };
+        for (k, (c, m)) in coils.iter().zip(magnets).enumerate() {
+            let update = c.update(period);
+            bank.flux[k] = s.flux[m];
+            bank.level[k] = s.level[m].sign();
+            bank.last_error[k] = s.last_error[m];
+            bank.command[k] = inp.current_command[m];
+            bank.rate[k] = c.rate;
+            bank.inverse_inductance[k] = c.inverse_inductance;
+            bank.force_coefficient[k] = c.force_coefficient;
+            bank.tick_decay[k] = update.decay;
+            bank.tick_gain[k] = update.gain;
+            bank.square[k] = s.flux[m] * s.flux[m];
+        }
+        bank
+    }
+
+    /// The voltages held over a whole clock tick.
+    #[inline(always)]
+    fn hold_whole_tick(&mut self) {
+        let (decay, gain) = (self.tick_decay, self.tick_gain);
+        self.hold_with(&decay, &gain, self.period);
+    }
+
+    /// The voltages held over dt (a part of a tick).
+    #[inline(always)]
+    fn hold(&mut self, dt: f64) {
+        let mut decay = [0.0; LANES];
+        let mut gain = [0.0; LANES];
+        for k in 0..LANES {
+            let update = FluxUpdate::of(self.rate[k], dt);
+            (decay[k], gain[k]) = (update.decay, update.gain);
+        }
+        self.hold_with(&decay, &gain, dt);
+    }
+
+    /// Psi <- d Psi + g U (the current cannot reverse), and the trapezoid of Psi^2 over dt.
+    #[inline(always)]
+    fn hold_with(&mut self, decay: &[f64; LANES], gain: &[f64; LANES], dt: f64) {
+        for k in 0..LANES {
+            let u = self.level[k] * self.u_max;
+            let flux = (self.flux[k] * decay[k] + u * gain[k]).max(0.0);
+            let square = flux * flux;
+            self.twice_integral[k] += (self.square[k] + square) * dt;
+            self.square[k] = square;
+            self.flux[k] = flux;
+            self.voltage[k] = u;
+        }
+    }
+
+    /// The switching law at a tick, on the current I = Psi / L and the command.
+    #[inline(always)]
+    fn switch(&mut self, amp: &Amplifier) {
+        for k in 0..LANES {
+            let e = amp.error(self.flux[k] * self.inverse_inductance[k], self.command[k]);
+            self.level[k] = amp.switch_sign(self.level[k], e, self.last_error[k]);
+            self.last_error[k] = e;
+        }
+    }
+
+    /// Back into the state: flux, level, last error; each magnet's mean force and its voltage
+    /// over the last interval.
+    #[inline(always)]
+    fn store(&self, s: &mut State, magnets: Range<usize>, duration: f64, w: &mut Work) {
+        for (k, m) in magnets.enumerate() {
+            s.flux[m] = self.flux[k];
+            s.level[m] = Level::from_sign(self.level[k]);
+            s.last_error[m] = self.last_error[k];
+            w.mean_magnet_force[m] = self.force_coefficient[k] * 0.5 * self.twice_integral[k] / duration;
+            w.voltage[m] = self.voltage[k];
+        }
     }
 }
 

@@ -63,6 +63,9 @@ pub struct Work {
     coupling_force: [Vec<f64>; 2],
     /// The linear flows' trigonometric factors of the last step length, per configuration and plane.
     flow_cache: Vec<[FlowCache; 2]>,
+    /// The length of the last mechanical step (s; part of the FMU state, so that a restored
+    /// run steps with the same bits).
+    pub last_step: f64,
     /// The gyroscopic turn's factors for the last turn angle (2 omega h / m0).
     gyro_angle: f64,
     gyro_sin: Vec<f64>,
@@ -113,6 +116,7 @@ impl Work {
             coupling_at: [vec![f64::NAN; modes], vec![f64::NAN; modes]],
             coupling_force: [vec![0.0; modes], vec![0.0; modes]],
             flow_cache: Vec::new(),
+            last_step: f64::NAN,
             gyro_angle: f64::NAN,
             gyro_sin: vec![0.0; modes],
             gyro_cos: vec![0.0; modes],
@@ -131,8 +135,21 @@ impl Work {
         self.flow_cache.clear();
         self.flow_cache.resize_with(p.flows.len(), || [FlowCache::with_modes(p.modes), FlowCache::with_modes(p.modes)]);
         for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
-            v.resize(p.section_count(), 0.0);
+            v.resize(p.section_columns(), 0.0);
         }
+    }
+
+    /// The step length h, or the last step's if h differs from it by round-off only (1e-10
+    /// relative): a master's communication points t and t + H give spans that differ from H, and
+    /// from each other, in the last bits, which would refresh every cached factor of h at each
+    /// step. The steps' sum drifts from the span by at most 1e-10 of a step per step, and the
+    /// time itself is set to each communication point exactly.
+    fn steady_step(&mut self, h: f64) -> f64 {
+        let same = (h - self.last_step).abs() <= 1e-10 * h;
+        if !same {
+            self.last_step = h;
+        }
+        self.last_step
     }
 
     pub fn new(p: &Plant) -> Work {
@@ -205,7 +222,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
         let span = if span < tolerance { remaining } else { span };
         let span_end = s.time + span;
         let steps = (span / p.settings.max_step * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-        let h = span / steps as f64;
+        let h = w.steady_step(span / steps as f64);
         for _ in 0..steps {
             let parts = contact_refinement(p, s, h);
             for _ in 0..parts {
@@ -281,14 +298,14 @@ fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<Spe
     let epoch = p.epoch(t0);
     let middle = t0 + 0.5 * h;
     record_displacements(p, s, true, w);
-    super::coils::advance(p, s, inp, t0, middle, Hold::Start, w);
+    super::coils::advance(p, s, inp, t0, 0.5 * h, Hold::Start, w);
     set_speed(s, ramp, t0);
     gyroscopic_turn(p, s, 0.5 * h, w);
     forces(p, s, inp, tun, ramp, Hold::Start, epoch, w);
     drift(p, s, ramp, t0, h, w);
     s.time = t0 + h;
     record_displacements(p, s, false, w);
-    super::coils::advance(p, s, inp, middle, t0 + h, Hold::End, w);
+    super::coils::advance(p, s, inp, middle, 0.5 * h, Hold::End, w);
     set_speed(s, ramp, t0 + h);
     // Predict the end velocities with the start forces, evaluate the end forces with them (the
     // velocity-dependent forces need a consistent velocity), then correct by the difference.
@@ -336,9 +353,7 @@ fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
         return;
     }
     if w.gyro_angle != angle {
-        for (j, lambda) in p.gyroscopic_values.iter().enumerate() {
-            (w.gyro_sin[j], w.gyro_cos[j]) = small_angle_sin_cos(angle * lambda);
-        }
+        turn_factors(angle, &p.gyroscopic_values, &mut w.gyro_sin, &mut w.gyro_cos);
         w.gyro_angle = angle;
     }
     p.gyroscopic_vectors.transpose_mul2(&s.va, &s.vb, &mut w.xa, &mut w.xb);
@@ -351,15 +366,33 @@ fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
     p.gyroscopic_vectors_t.transpose_mul2(&w.xa, &w.xb, &mut s.va, &mut s.vb);
 }
 
-/// sin and cos of an angle; below 0.25 rad (the gyroscopic turns of a step are far smaller) by
-/// their Taylor series to x^15 and x^16, whose remainder (below 1e-24) is far under a rounding
-/// error, at a fraction of the library's cost; beyond, the library's.
-fn small_angle_sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() >= 0.25 {
-        return x.sin_cos();
+/// sin and cos of the angles `angle` lambda_j into `sin`, `cos`: below 0.25 rad (the gyroscopic
+/// turns of a step are far smaller) by their Taylor series to x^15 and x^16, whose remainder
+/// (below 1e-24) is far under a rounding error, at a fraction of the library's cost and in vector
+/// lanes (compiled also for AVX2, chosen at run time: the same arithmetic, so the same results);
+/// beyond, the library's.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn turn_factors(angle: f64, lambda: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    let n = lambda.len();
+    let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
+    if lambda.iter().any(|l| (angle * l).abs() >= SERIES_LIMIT) {
+        for j in 0..n {
+            (sin[j], cos[j]) = (angle * lambda[j]).sin_cos();
+        }
+        return;
     }
-    // Horner in x^2: sin = x (1 - x^2 / (2 3) (1 - x^2 / (4 5) (1 - ...))),
-    // cos = 1 - x^2 / (1 2) (1 - x^2 / (3 4) (1 - ...)).
+    for j in 0..n {
+        (sin[j], cos[j]) = series_sin_cos(angle * lambda[j]);
+    }
+}
+
+/// The largest angle of [`series_sin_cos`] (rad).
+const SERIES_LIMIT: f64 = 0.25;
+
+/// sin and cos of |x| < [`SERIES_LIMIT`] by Horner in x^2: sin = x (1 - x^2 / (2 3) (1 - x^2 /
+/// (4 5) (1 - ...))), cos = 1 - x^2 / (1 2) (1 - x^2 / (3 4) (1 - ...)).
+#[inline(always)]
+fn series_sin_cos(x: f64) -> (f64, f64) {
     const SIN: [f64; 7] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0, 1.0 / 156.0, 1.0 / 210.0];
     const COS: [f64; 7] = [1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0, 1.0 / 182.0, 1.0 / 240.0];
     let x2 = x * x;
@@ -664,10 +697,10 @@ fn apply_sensor_faults(p: &Plant, s: &mut State, tun: &Tunables) {
 #[cfg(test)]
 mod tests {
     #[test]
-    fn small_angle_sin_cos_matches_the_library_to_rounding() {
+    fn series_sin_cos_matches_the_library_to_rounding() {
         for i in -1000..=1000 {
             let x = 0.2499 * i as f64 / 1000.0 + 1e-7 * (i as f64).sin();
-            let (s, c) = super::small_angle_sin_cos(x);
+            let (s, c) = super::series_sin_cos(x);
             let (s0, c0) = x.sin_cos();
             assert!((s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs(), "sin {x}: {s} vs {s0}");
             assert!((c - c0).abs() <= 2.0 * f64::EPSILON, "cos {x}: {c} vs {c0}");

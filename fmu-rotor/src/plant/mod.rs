@@ -9,6 +9,7 @@
 
 pub mod amplifier;
 pub mod coils;
+pub mod dense;
 pub mod inner_damping;
 pub mod linear_flow;
 pub mod integrator;
@@ -16,110 +17,11 @@ pub mod magnet;
 pub mod retainer;
 
 use amplifier::{Amplifier, Level};
+pub use dense::{dot, Square};
 use machine::{Machine, Orientation};
 use magnet::Magnet;
 use retainer::Retainer;
 use rotor_model::ModalModel;
-
-/// A K x K matrix, row-major, for the small dense products of the modal equations.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Square {
-    pub n: usize,
-    pub data: Vec<f64>,
-}
-
-impl Square {
-    pub fn from_mat(m: &faer::Mat<f64>) -> Square {
-        let n = m.nrows();
-        Square { n, data: (0..n * n).map(|i| m[(i / n, i % n)]).collect() }
-    }
-
-    pub fn zeros(n: usize) -> Square {
-        Square { n, data: vec![0.0; n * n] }
-    }
-
-    /// None for an all-zero matrix (its products can be skipped).
-    pub fn nonzero(self) -> Option<Square> {
-        self.data.iter().any(|&v| v != 0.0).then_some(self)
-    }
-
-    /// A symmetric matrix: (A + A^T) / 2 of a matrix that is symmetric up to round-off (a
-    /// projection Phi^T M Phi of a symmetric FE matrix), so that [`Square::symmetric_mul_add2`]
-    /// may run along its rows.
-    pub fn symmetrized(mut self) -> Square {
-        let n = self.n;
-        for i in 0..n {
-            for j in 0..i {
-                let mean = 0.5 * (self.data[i * n + j] + self.data[j * n + i]);
-                self.data[i * n + j] = mean;
-                self.data[j * n + i] = mean;
-            }
-        }
-        self
-    }
-
-    /// out_x += sx A x and out_y += sy A y for a symmetric A, in one pass over its rows: A x = A^T x
-    /// is the sum of the rows scaled by the components of x (no reductions, so the compiler keeps
-    /// the updates in vector registers). For any A this is out += s A^T x.
-    pub fn symmetric_mul_add2(&self, [sx, sy]: [f64; 2], x: &[f64], y: &[f64], out_x: &mut [f64], out_y: &mut [f64]) {
-        let n = self.n;
-        let (x, y, out_x, out_y) = (&x[..n], &y[..n], &mut out_x[..n], &mut out_y[..n]);
-        for (i, row) in self.data.chunks_exact(n).enumerate() {
-            let (cx, cy) = (sx * x[i], sy * y[i]);
-            let row = &row[..n];
-            for j in 0..n {
-                out_x[j] += cx * row[j];
-                out_y[j] += cy * row[j];
-            }
-        }
-    }
-
-    /// The transpose.
-    pub fn transposed(&self) -> Square {
-        let n = self.n;
-        Square { n, data: (0..n * n).map(|k| self.data[(k % n) * n + k / n]).collect() }
-    }
-
-    /// out_x = A^T x and out_y = A^T y, in one pass over the rows of A.
-    pub fn transpose_mul2(&self, x: &[f64], y: &[f64], out_x: &mut [f64], out_y: &mut [f64]) {
-        out_x.fill(0.0);
-        out_y.fill(0.0);
-        self.symmetric_mul_add2([1.0, 1.0], x, y, out_x, out_y);
-    }
-
-    /// out = A^T x.
-    pub fn mul_transpose(&self, x: &[f64], out: &mut [f64]) {
-        out.fill(0.0);
-        for (row, &xi) in self.data.chunks_exact(self.n).zip(x) {
-            for (o, a) in out.iter_mut().zip(row) {
-                *o += a * xi;
-            }
-        }
-    }
-
-    /// out += s * A x.
-    pub fn mul_add(&self, s: f64, x: &[f64], out: &mut [f64]) {
-        for (row, o) in self.data.chunks_exact(self.n).zip(out.iter_mut()) {
-            *o += s * dot(row, x);
-        }
-    }
-}
-
-/// The dot product, summed in four interleaved partial sums (which the compiler keeps in vector
-/// registers; a single running sum would serialise every addition).
-pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let (blocks_a, blocks_b) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = blocks_a.remainder().iter().zip(blocks_b.remainder()).map(|(x, y)| x * y).sum();
-    let mut partial = [0.0; 4];
-    for (x, y) in blocks_a.zip(blocks_b) {
-        for i in 0..4 {
-            partial[i] += x[i] * y[i];
-        }
-    }
-    (partial[0] + partial[2]) + (partial[1] + partial[3]) + tail
-}
 
 /// How a radial AMB acts on the rotor.
 #[derive(Clone, Debug, PartialEq)]
@@ -222,8 +124,9 @@ pub struct Plant {
     /// contact against the modal flexibility at its section.
     pub contact_frequency: Vec<f64>,
     /// The modal rows of every section the integrator reads (radial AMBs, their sensors, the
-    /// retainers, in that order), transposed: K rows of [`Plant::section_count`] values, so that
-    /// all their displacements come from one pass over the modal coordinates.
+    /// retainers, in that order), transposed: K rows of [`Plant::section_columns`] values (zeros
+    /// after the last section), so that all their displacements come from one pass over the modal
+    /// coordinates, in whole blocks of the dense kernel.
     pub section_rows_t: Vec<f64>,
     /// The magnets of every bearing (indices into the magnet order).
     pub magnets_of_bearing: Vec<std::ops::Range<usize>>,
@@ -476,6 +379,11 @@ impl Plant {
         2 * self.radial.len() + self.retainers.len()
     }
 
+    /// The sections rounded up to whole blocks of [`dense::add_transposed_products`].
+    pub fn section_columns(&self) -> usize {
+        self.section_count().next_multiple_of(dense::BLOCK)
+    }
+
     fn transposed_section_rows(&self) -> Vec<f64> {
         let rows: Vec<&Vec<f64>> = self
             .radial
@@ -484,24 +392,20 @@ impl Plant {
             .chain(self.sensors.iter().map(|s| &s.row))
             .chain(self.retainers.iter().map(|(row, _)| row))
             .collect();
-        (0..self.modes).flat_map(|k| rows.iter().map(move |row| row[k])).collect()
+        let padding = self.section_columns() - rows.len();
+        (0..self.modes).flat_map(|k| rows.iter().map(move |row| row[k]).chain(std::iter::repeat_n(0.0, padding))).collect()
     }
 
-    /// The displacements (y, z) of every section of [`Plant::section_rows_t`] into `y`, `z`.
+    /// The displacements (y, z) of every section of [`Plant::section_rows_t`] into `y`, `z`
+    /// ([`Plant::section_columns`] long).
     pub fn section_displacements(&self, s: &State, y: &mut [f64], z: &mut [f64]) {
         y.fill(0.0);
         z.fill(0.0);
-        let n = self.section_count();
+        let n = self.section_columns();
         if n == 0 {
             return;
         }
-        let (y, z) = (&mut y[..n], &mut z[..n]);
-        for ((row, &a), &b) in self.section_rows_t.chunks_exact(n).zip(&s.a).zip(&s.b) {
-            for j in 0..n {
-                y[j] += a * row[j];
-                z[j] += b * row[j];
-            }
-        }
+        dense::add_transposed_products(&self.section_rows_t, n, [1.0, 1.0], [&s.a, &s.b], [y, z]);
     }
 
     /// The magnets of bearing `bearing` (radial bearings first, then axial).
