@@ -77,6 +77,21 @@ impl Level {
     }
 }
 
+/// [`Amplifier::switch`] on the level's sign (-1, 0, +1), in arithmetic without branches (so that
+/// the magnets switch together in vector lanes). With the conditions as 0 or 1 (below: e < -dU,
+/// above: e > dU, leaving: |e| grew since the last tick): from Off, leaving (below - above), on to
+/// Plus below the dead zone or to Minus above it while the error grows; from Plus, 1 - above; from
+/// Minus, below - 1 (off once the error has crossed the dead zone on the other side).
+#[inline(always)]
+pub fn switch_sign(level: f64, e: f64, previous: f64, dead_zone: f64) -> f64 {
+    let below = if e < -dead_zone { 1.0 } else { 0.0 };
+    let above = if e > dead_zone { 1.0 } else { 0.0 };
+    let leaving = if e.abs() > previous.abs() { 1.0 } else { 0.0 };
+    let plus = if level > 0.0 { 1.0 } else { 0.0 };
+    let minus = if level < 0.0 { 1.0 } else { 0.0 };
+    (1.0 - plus - minus) * leaving * (below - above) + plus * (1.0 - above) + minus * (below - 1.0)
+}
+
 impl Amplifier {
     pub fn from_machine(a: &machine::Amplifier) -> Amplifier {
         let clock_period = 1.0 / a.clock;
@@ -98,22 +113,7 @@ impl Amplifier {
     /// The switching law, evaluated at a clock tick with the error `e` now and `previous` at the
     /// last tick.
     pub fn switch(&self, level: Level, e: f64, previous: f64) -> Level {
-        Level::from_sign(self.switch_sign(level.sign(), e, previous))
-    }
-
-    /// [`Amplifier::switch`] on the level's sign (-1, 0, +1), in arithmetic without branches
-    /// (so that the magnets of a bearing switch together in vector lanes). With the conditions as
-    /// 0 or 1 (below: e < -dU, above: e > dU, leaving: |e| grew since the last tick): from Off,
-    /// leaving (below - above), on to Plus below the dead zone or to Minus above it while the
-    /// error grows; from Plus, 1 - above; from Minus, below - 1 (off once the error has crossed
-    /// the dead zone on the other side).
-    #[inline(always)]
-    pub fn switch_sign(&self, level: f64, e: f64, previous: f64) -> f64 {
-        let below = if e < -self.dead_zone { 1.0 } else { 0.0 };
-        let above = if e > self.dead_zone { 1.0 } else { 0.0 };
-        let leaving = if e.abs() > previous.abs() { 1.0 } else { 0.0 };
-        let (plus, minus) = (level.max(0.0), (-level).max(0.0));
-        (1.0 - plus - minus) * leaving * (below - above) + plus * (1.0 - above) + minus * (below - 1.0)
+        Level::from_sign(switch_sign(level.sign(), e, previous, self.dead_zone))
     }
 
     /// The voltage of a level (V).

@@ -9,20 +9,27 @@
 //! integrated exactly too: unsaturated, dPsi/dt = w_bw (L I_cc - Psi); saturated, U = +/-Umax.
 //! The coil current cannot reverse: the flux stops at zero.
 
-use super::amplifier::{Amplifier, Level};
+use super::amplifier::{switch_sign, Level};
 use super::integrator::{Hold, Work};
 use super::{Inputs, Plant, State};
-use std::ops::Range;
 
 /// exp(-x) for the small x of a coil over one clock tick (R dt / L ~ 1e-3): the (2, 2) Padé
 /// approximant, relative error below 2e-13 for x < 0.01; the library exp beyond.
 fn decay(x: f64) -> f64 {
-    if x < 0.01 {
-        let x2 = x * x / 12.0;
-        (1.0 - 0.5 * x + x2) / (1.0 + 0.5 * x + x2)
+    if x < PADE_LIMIT {
+        pade_decay(x)
     } else {
         (-x).exp()
     }
+}
+
+/// The largest x of the Padé approximant of [`decay`].
+const PADE_LIMIT: f64 = 0.01;
+
+#[inline(always)]
+fn pade_decay(x: f64) -> f64 {
+    let x2 = x * x / 12.0;
+    (1.0 - 0.5 * x + x2) / (1.0 + 0.5 * x + x2)
 }
 
 /// The voltage magnet m's amplifier applies with the rotor displaced by y towards it.
@@ -44,32 +51,77 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
     }
 }
 
-/// Advances every coil from t0 to t1 with the rotor at its recorded start or end position, and
-/// records each magnet's mean force over the interval (trapezoidal in the flux between events)
-/// for the mechanical step: with the flux as state a magnet's force at constant flux does not
-/// depend on the gap, so the force must follow the flux the coil had during the interval, at the
-/// position it was held at. With the rotor held the coils do not interact: the magnets of each
-/// bearing run together through the ticks of their amplifier's clock.
+/// Advances every coil from t0 over `duration` with the rotor at its recorded start or end
+/// position, and records each magnet's mean force over the interval for the mechanical step: with
+/// the flux as state a magnet's force at constant flux does not depend on the gap, so the force
+/// must follow the flux the coil had during the interval, at the position it was held at. With the
+/// rotor held the coils do not interact: the magnets of all the bearings whose amplifiers share a
+/// clock run together through its ticks, as the lanes of one [`ClockedBank`].
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, hold: Hold, w: &mut Work) {
-    let t1 = t0 + duration;
     let switching = !p.settings.averaged_amplifier;
-    for (bearing, period) in p.clocks.iter().enumerate() {
-        if p.settings.laws.get(bearing).is_some_and(|law| matches!(law, super::BearingLaw::Linear { .. })) {
-            continue; // a radial bearing in the linear mode: its magnets take no part
+    for bearing in 0..p.clocks.len() {
+        if is_linear(p, bearing) || (switching && clock_of(p, bearing).is_some()) {
+            continue; // linear bearings take no part; clocked ones run in their banks below
         }
-        let magnets = p.bearing_magnets(bearing);
-        for m in magnets.clone() {
+        let relaxation = w.relaxation.of(p.settings.amplifier_bandwidth, duration);
+        for m in p.bearing_magnets(bearing) {
             w.coil[m] = HeldCoil::new(p.magnet(m).0, held(w, hold, m));
+            advance_continuous(p, s, inp, m, duration, &relaxation, w);
         }
-        match (*period, p.magnet(magnets.start).1) {
-            (Some(period), Some(amp)) if switching => advance_clocked(amp, s, inp, bearing, magnets, period, t0, t1, w),
-            _ => {
-                let relaxation = w.relaxation.of(p.settings.amplifier_bandwidth, duration);
-                for m in magnets {
-                    advance_continuous(p, s, inp, m, duration, &relaxation, w);
-                }
+    }
+    if switching {
+        let mut banks = std::mem::take(&mut w.banks);
+        for bank in &mut banks {
+            bank.load(s, inp, held_displacements(w, hold));
+            let ticks = advance_clocked(bank, s, inp, s.ticks[bank.bearings[0]], t0, t0 + duration);
+            for &b in &bank.bearings {
+                s.ticks[b] = ticks;
             }
+            bank.store(s, duration, w);
         }
+        w.banks = banks;
+    }
+}
+
+fn is_linear(p: &Plant, bearing: usize) -> bool {
+    p.settings.laws.get(bearing).is_some_and(|law| matches!(law, super::BearingLaw::Linear { .. }))
+}
+
+/// The clock period of a bearing whose magnets switch on an amplifier clock.
+fn clock_of(p: &Plant, bearing: usize) -> Option<f64> {
+    let amplified = p.magnet(p.bearing_magnets(bearing).start).1.is_some();
+    p.clocks[bearing].filter(|_| amplified && !is_linear(p, bearing))
+}
+
+/// One bank per clock period, with the magnets of every bearing on that clock (for the switching
+/// amplifier; bearings with equal periods tick together: each counts the period's multiples since
+/// t = 0).
+pub fn clocked_banks(p: &Plant) -> Vec<ClockedBank> {
+    let mut banks: Vec<ClockedBank> = Vec::new();
+    for b in 0..p.clocks.len() {
+        let Some(period) = clock_of(p, b) else {
+            continue;
+        };
+        let bank = match banks.iter().position(|bank| bank.period == period) {
+            Some(i) => &mut banks[i],
+            None => {
+                banks.push(ClockedBank { period, ..Default::default() });
+                banks.last_mut().expect("just pushed")
+            }
+        };
+        bank.add_bearing(p, b);
+    }
+    for bank in &mut banks {
+        bank.pad();
+    }
+    banks
+}
+
+/// The displacements towards each magnet that the coils see.
+fn held_displacements(w: &Work, hold: Hold) -> &[f64] {
+    match hold {
+        Hold::Start => &w.magnet_start,
+        Hold::End => &w.magnet_end,
     }
 }
 
@@ -78,7 +130,6 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, h
 #[derive(Clone, Copy, Debug, Default)]
 pub struct HeldCoil {
     inductance: f64,
-    inverse_inductance: f64,
     /// R / L (1/s).
     rate: f64,
     /// F = k Psi^2: with I = Psi / L, F = C (Psi / (L (S0 - y)))^2.
@@ -91,7 +142,6 @@ impl HeldCoil {
         let inverse_inductance = 1.0 / inductance;
         HeldCoil {
             inductance,
-            inverse_inductance,
             rate: magnet.resistance * inverse_inductance,
             force_coefficient: magnet.force(inverse_inductance, y),
         }
@@ -136,18 +186,17 @@ fn held(w: &Work, hold: Hold, m: usize) -> f64 {
     }
 }
 
-/// The magnets of one bearing through the ticks of their amplifier's clock (period `period`)
-/// from t0 to t1: each level's voltage holds between ticks; at each tick the switching law acts
-/// on the current then. Times within 1e-6 periods count as equal (the master's time, a sum of
-/// step sizes, drifts from the clock's grid by round-off): a tick that close to t1 falls on t1,
-/// with no sliver after it. Compiled also for AVX2 (chosen at run time), where a bearing's four
-/// magnets fill one vector register; the arithmetic is the same, so are the results.
-#[allow(clippy::too_many_arguments)]
+/// The bank's magnets through the ticks of their clock (`ticks` so far) from t0 to t1; returns
+/// the tick count. Each level's voltage holds between ticks; at each tick the switching law acts on
+/// the current then. Times within 1e-6 periods count as equal (the master's time, a sum of step
+/// sizes, drifts from the clock's grid by round-off): a tick that close to t1 falls on t1, with no
+/// sliver after it. Compiled also for AVX2 (chosen at run time), with four magnets per vector
+/// register; the arithmetic is the same, so are the results.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize, magnets: Range<usize>, period: f64, t0: f64, t1: f64, w: &mut Work) {
-    let mut bank = ClockedBank::load(amp, &w.coil[magnets.clone()], s, inp, magnets.clone(), period);
+fn advance_clocked(bank: &mut ClockedBank, s: &mut State, inp: &Inputs, mut ticks: u64, t0: f64, t1: f64) -> u64 {
+    let period = bank.period;
+    bank.prepare_ticks();
     let snap = 1e-6 * period;
-    let mut ticks = s.ticks[bearing];
     let mut t = t0;
     loop {
         let due = (ticks + 1) as f64 * period;
@@ -163,123 +212,220 @@ fn advance_clocked(amp: &Amplifier, s: &mut State, inp: &Inputs, bearing: usize,
         t = next;
         if t >= due - snap {
             ticks += 1;
-            if amp.delay_ticks > 0 {
-                for (k, m) in magnets.clone().enumerate() {
-                    bank.command[k] = delayed_command(&mut s.delayed[m], inp.current_command[m], ticks);
-                }
+            if bank.delayed {
+                bank.delay_commands(s, inp, ticks);
             }
-            bank.switch(amp);
+            bank.switch();
         }
         if next >= t1 {
             break;
         }
     }
-    s.ticks[bearing] = ticks;
-    bank.store(s, magnets, t1 - t0, w);
+    ticks
 }
 
-/// The most magnets one bearing has (the four of a radial AMB; an axial AMB's two leave lanes
-/// empty, which stay at zero flux and never switch).
-const LANES: usize = 4;
-
-/// The magnets of one bearing over a clocked half step, as lanes of equal-length arrays (which
-/// the compiler turns into vector instructions): flux, held voltage level (-1, 0, +1), the flux
-/// update of a whole tick, and the running integral of Psi^2 for the mean force.
-#[derive(Clone, Copy, Debug, Default)]
-struct ClockedBank {
-    flux: [f64; LANES],
-    level: [f64; LANES],
-    last_error: [f64; LANES],
-    command: [f64; LANES],
-    rate: [f64; LANES],
-    inverse_inductance: [f64; LANES],
-    force_coefficient: [f64; LANES],
-    tick_decay: [f64; LANES],
-    tick_gain: [f64; LANES],
-    /// Psi^2 at the latest event, and twice the integral of Psi^2 since the half step began.
-    square: [f64; LANES],
-    twice_integral: [f64; LANES],
-    /// The voltage of the latest interval (V).
-    voltage: [f64; LANES],
-    u_max: f64,
+/// The magnets of the bearings on one amplifier clock, over a clocked half step, as lanes of
+/// equal-length arrays (whole vector registers: the lanes after the last magnet are padding, with
+/// no flux and no voltage). Fixed per instance: which magnets, their magnet and amplifier
+/// constants; per half step: the coils held at the rotor's position (inductance, force
+/// coefficient, the flux update of a whole tick), flux, level (-1, 0, +1) and the running
+/// integral of Psi^2 for the mean force. Built once (in [`Work::prepare`]); nothing allocates
+/// per step.
+#[derive(Clone, Debug, Default)]
+pub struct ClockedBank {
     period: f64,
+    /// The magnet of each lane, and the bearings of the bank.
+    magnet: Vec<usize>,
+    bearings: Vec<usize>,
+    /// Whether some amplifier of the bank delays its command.
+    delayed: bool,
+    // Constants of each lane's magnet (see [`super::magnet::Magnet`]) and amplifier.
+    s: Vec<f64>,
+    s0: Vec<f64>,
+    inverse_l0_s: Vec<f64>,
+    resistance: Vec<f64>,
+    force_constant: Vec<f64>,
+    u_max: Vec<f64>,
+    dead_zone: Vec<f64>,
+    r_fb: Vec<f64>,
+    // The coils held over the half step.
+    rate: Vec<f64>,
+    inverse_inductance: Vec<f64>,
+    force_coefficient: Vec<f64>,
+    tick_decay: Vec<f64>,
+    tick_gain: Vec<f64>,
+    part_decay: Vec<f64>,
+    part_gain: Vec<f64>,
+    // The evolving part.
+    flux: Vec<f64>,
+    level: Vec<f64>,
+    last_error: Vec<f64>,
+    command: Vec<f64>,
+    /// Psi^2 at the latest event, and twice the integral of Psi^2 since the half step began.
+    square: Vec<f64>,
+    twice_integral: Vec<f64>,
+    /// The voltage of the latest interval (V).
+    voltage: Vec<f64>,
 }
+
+/// Lanes per vector register (AVX2: four f64).
+const REGISTER: usize = 4;
 
 impl ClockedBank {
-    #[inline(always)]
-    fn load(amp: &Amplifier, coils: &[HeldCoil], s: &State, inp: &Inputs, magnets: Range<usize>, period: f64) -> ClockedBank {
-        // Empty lanes: no flux, no voltage, any positive R / L (their updates stay finite).
-        let mut bank = ClockedBank { u_max: amp.u_max, period, rate: [1.0; LANES], ..Default::default() };
-        for (k, (c, m)) in coils.iter().zip(magnets).enumerate() {
-            let update = c.update(period);
-            bank.flux[k] = s.flux[m];
-            bank.level[k] = s.level[m].sign();
-            bank.last_error[k] = s.last_error[m];
-            bank.command[k] = inp.current_command[m];
-            bank.rate[k] = c.rate;
-            bank.inverse_inductance[k] = c.inverse_inductance;
-            bank.force_coefficient[k] = c.force_coefficient;
-            bank.tick_decay[k] = update.decay;
-            bank.tick_gain[k] = update.gain;
-            bank.square[k] = s.flux[m] * s.flux[m];
+    /// Adds bearing `b`'s magnets.
+    fn add_bearing(&mut self, p: &Plant, b: usize) {
+        self.bearings.push(b);
+        for m in p.bearing_magnets(b) {
+            let (magnet, amp, _) = p.magnet(m);
+            let amp = amp.expect("a clocked bearing has amplifiers");
+            self.magnet.push(m);
+            self.delayed |= amp.delay_ticks > 0;
+            self.s.push(magnet.s);
+            self.s0.push(magnet.s0);
+            self.inverse_l0_s.push(1.0 / (magnet.l0 * magnet.s));
+            self.resistance.push(magnet.resistance);
+            self.force_constant.push(magnet.force_constant());
+            self.u_max.push(amp.u_max);
+            self.dead_zone.push(amp.dead_zone);
+            self.r_fb.push(amp.r_fb);
         }
-        bank
+    }
+
+    /// Rounds the lanes up to whole registers with empty lanes (no voltage, no flux, any positive
+    /// gap and resistance so that their updates stay finite) and sizes the per-step arrays.
+    fn pad(&mut self) {
+        let lanes = self.magnet.len().next_multiple_of(REGISTER);
+        for (v, empty) in [(&mut self.s, 1.0), (&mut self.s0, 1.0), (&mut self.inverse_l0_s, 1.0), (&mut self.resistance, 1.0), (&mut self.force_constant, 0.0), (&mut self.u_max, 0.0), (&mut self.dead_zone, 0.0), (&mut self.r_fb, 0.0)] {
+            v.resize(lanes, empty);
+        }
+        self.rate.resize(lanes, 1.0);
+        for v in [
+            &mut self.inverse_inductance,
+            &mut self.force_coefficient,
+            &mut self.tick_decay,
+            &mut self.tick_gain,
+            &mut self.part_decay,
+            &mut self.part_gain,
+            &mut self.flux,
+            &mut self.level,
+            &mut self.last_error,
+            &mut self.command,
+            &mut self.square,
+            &mut self.twice_integral,
+            &mut self.voltage,
+        ] {
+            v.resize(lanes, 0.0);
+        }
+    }
+
+    /// The bank's magnets at their state now, their coils held with the rotor displaced by `y`
+    /// towards each magnet (the inductance L = L0 S / (S - y) and the force F = C (I / (S0 - y))^2
+    /// with I = Psi / L, each gap kept above [`super::magnet::MIN_GAP_FRACTION`] of its size).
+    fn load(&mut self, s: &State, inp: &Inputs, y: &[f64]) {
+        for (k, &m) in self.magnet.iter().enumerate() {
+            self.flux[k] = s.flux[m];
+            self.level[k] = s.level[m].sign();
+            self.last_error[k] = s.last_error[m];
+            self.command[k] = inp.current_command[m];
+            let gap = (self.s[k] - y[m]).max(super::magnet::MIN_GAP_FRACTION * self.s[k]);
+            let gap0 = (self.s0[k] - y[m]).max(super::magnet::MIN_GAP_FRACTION * self.s0[k]);
+            self.inverse_inductance[k] = gap * self.inverse_l0_s[k];
+            self.force_coefficient[k] = self.force_constant[k] * (self.inverse_inductance[k] / gap0).powi(2);
+            self.rate[k] = self.resistance[k] * self.inverse_inductance[k];
+        }
+    }
+
+    /// The whole tick's flux update of every lane, and the running integrals cleared.
+    #[inline(always)]
+    fn prepare_ticks(&mut self) {
+        flux_updates(&self.rate, self.period, &mut self.tick_decay, &mut self.tick_gain);
+        for k in 0..self.flux.len() {
+            self.square[k] = self.flux[k] * self.flux[k];
+            self.twice_integral[k] = 0.0;
+        }
     }
 
     /// The voltages held over a whole clock tick.
     #[inline(always)]
     fn hold_whole_tick(&mut self) {
-        let (decay, gain) = (self.tick_decay, self.tick_gain);
-        self.hold_with(&decay, &gain, self.period);
+        hold_with(&mut self.flux, &mut self.square, &mut self.twice_integral, &mut self.voltage, &self.level, &self.u_max, &self.tick_decay, &self.tick_gain, self.period);
     }
 
     /// The voltages held over dt (a part of a tick).
     #[inline(always)]
     fn hold(&mut self, dt: f64) {
-        let mut decay = [0.0; LANES];
-        let mut gain = [0.0; LANES];
-        for k in 0..LANES {
-            let update = FluxUpdate::of(self.rate[k], dt);
-            (decay[k], gain[k]) = (update.decay, update.gain);
-        }
-        self.hold_with(&decay, &gain, dt);
+        flux_updates(&self.rate, dt, &mut self.part_decay, &mut self.part_gain);
+        hold_with(&mut self.flux, &mut self.square, &mut self.twice_integral, &mut self.voltage, &self.level, &self.u_max, &self.part_decay, &self.part_gain, dt);
     }
 
-    /// Psi <- d Psi + g U (the current cannot reverse), and the trapezoid of Psi^2 over dt.
-    #[inline(always)]
-    fn hold_with(&mut self, decay: &[f64; LANES], gain: &[f64; LANES], dt: f64) {
-        for k in 0..LANES {
-            let u = self.level[k] * self.u_max;
-            let flux = (self.flux[k] * decay[k] + u * gain[k]).max(0.0);
-            let square = flux * flux;
-            self.twice_integral[k] += (self.square[k] + square) * dt;
-            self.square[k] = square;
-            self.flux[k] = flux;
-            self.voltage[k] = u;
+    /// The commands as the amplifiers see them at tick `tick` (each delayed by its own ticks).
+    fn delay_commands(&mut self, s: &mut State, inp: &Inputs, tick: u64) {
+        for (k, &m) in self.magnet.iter().enumerate() {
+            self.command[k] = delayed_command(&mut s.delayed[m], inp.current_command[m], tick);
         }
     }
 
     /// The switching law at a tick, on the current I = Psi / L and the command.
     #[inline(always)]
-    fn switch(&mut self, amp: &Amplifier) {
-        for k in 0..LANES {
-            let e = amp.error(self.flux[k] * self.inverse_inductance[k], self.command[k]);
-            self.level[k] = amp.switch_sign(self.level[k], e, self.last_error[k]);
-            self.last_error[k] = e;
+    fn switch(&mut self) {
+        let n = self.flux.len();
+        let (flux, inverse_inductance, command, r_fb, dead_zone) = (&self.flux[..n], &self.inverse_inductance[..n], &self.command[..n], &self.r_fb[..n], &self.dead_zone[..n]);
+        let (level, last_error) = (&mut self.level[..n], &mut self.last_error[..n]);
+        for k in 0..n {
+            let e = r_fb[k] * (flux[k] * inverse_inductance[k] - command[k]);
+            level[k] = switch_sign(level[k], e, last_error[k], dead_zone[k]);
+            last_error[k] = e;
         }
     }
 
-    /// Back into the state: flux, level, last error; each magnet's mean force and its voltage
-    /// over the last interval.
-    #[inline(always)]
-    fn store(&self, s: &mut State, magnets: Range<usize>, duration: f64, w: &mut Work) {
-        for (k, m) in magnets.enumerate() {
+    /// Back into the state: flux, level, last error; each magnet's mean force over `duration`
+    /// and its voltage over the last interval.
+    fn store(&self, s: &mut State, duration: f64, w: &mut Work) {
+        for (k, &m) in self.magnet.iter().enumerate() {
             s.flux[m] = self.flux[k];
             s.level[m] = Level::from_sign(self.level[k]);
             s.last_error[m] = self.last_error[k];
             w.mean_magnet_force[m] = self.force_coefficient[k] * 0.5 * self.twice_integral[k] / duration;
             w.voltage[m] = self.voltage[k];
         }
+    }
+}
+
+/// [`FluxUpdate::of`] for every lane: by the Padé approximant of [`decay`] in vector lanes when
+/// every R dt / L is small enough for it (as on a clock tick), else one by one.
+#[inline(always)]
+fn flux_updates(rate: &[f64], dt: f64, decay: &mut [f64], gain: &mut [f64]) {
+    let n = rate.len();
+    let (decay, gain) = (&mut decay[..n], &mut gain[..n]);
+    if rate.iter().all(|r| r * dt < PADE_LIMIT) {
+        for k in 0..n {
+            decay[k] = pade_decay(rate[k] * dt);
+            gain[k] = (1.0 - decay[k]) / rate[k];
+        }
+    } else {
+        for k in 0..n {
+            let update = FluxUpdate::of(rate[k], dt);
+            (decay[k], gain[k]) = (update.decay, update.gain);
+        }
+    }
+}
+
+/// Psi <- d Psi + g U with U = level U_max (the current cannot reverse), and the trapezoid of
+/// Psi^2 over dt, lane by lane.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn hold_with(flux: &mut [f64], square: &mut [f64], twice_integral: &mut [f64], voltage: &mut [f64], level: &[f64], u_max: &[f64], decay: &[f64], gain: &[f64], dt: f64) {
+    let n = flux.len();
+    let (square, twice_integral, voltage, level, u_max, decay, gain) = (&mut square[..n], &mut twice_integral[..n], &mut voltage[..n], &level[..n], &u_max[..n], &decay[..n], &gain[..n]);
+    for k in 0..n {
+        let u = level[k] * u_max[k];
+        let next = flux[k] * decay[k] + u * gain[k];
+        let next = if next > 0.0 { next } else { 0.0 };
+        let sq = next * next;
+        twice_integral[k] += (square[k] + sq) * dt;
+        square[k] = sq;
+        flux[k] = next;
+        voltage[k] = u;
     }
 }
 

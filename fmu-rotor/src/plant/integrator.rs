@@ -41,6 +41,8 @@ pub struct Work {
     pub(super) mean_magnet_force: Vec<f64>,
     /// Each coil with the rotor held for the current half step.
     pub(super) coil: Vec<super::coils::HeldCoil>,
+    /// The clocked coils, a bank of lanes per amplifier clock.
+    pub(super) banks: Vec<super::coils::ClockedBank>,
     /// The averaged current loop's factors for the last half-step length.
     pub(super) relaxation: super::coils::RelaxationCache,
     /// The accelerations at the step's start: modal (both planes), spin, axial.
@@ -104,6 +106,7 @@ impl Work {
             start_b: vec![0.0; modes],
             mean_magnet_force: vec![0.0; magnets],
             coil: vec![Default::default(); magnets],
+            banks: Vec::new(),
             relaxation: Default::default(),
             start_spin: 0.0,
             start_axial: vec![0.0; axial_force.len()],
@@ -134,6 +137,7 @@ impl Work {
     pub fn prepare(&mut self, p: &Plant) {
         self.flow_cache.clear();
         self.flow_cache.resize_with(p.flows.len(), || [FlowCache::with_modes(p.modes), FlowCache::with_modes(p.modes)]);
+        self.banks = super::coils::clocked_banks(p);
         for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
             v.resize(p.section_columns(), 0.0);
         }
