@@ -33,6 +33,8 @@ TOLERANCES = {  # (amplitude relative, phase rad) per (our run, ROSS path)
     ("default", "default"): (1.5e-2, 1.5e-2),
 }
 TARGETS = {"modal": 20.0, "campbell": 20.0, "linear": 20.0, "test-stand": 50.0, "rsm": 10.0, "fmpy": 3.0}
+# Issue 4's targets with the averaged amplifier.
+AVERAGED_TARGETS = {"test-stand": 100.0, "rsm": 20.0}
 
 
 def parse(path: Path) -> list[tuple[str, dict[str, str]]]:
@@ -165,7 +167,13 @@ def linear_rows(table: Table, fmu, ross) -> list[str]:
 
 
 def cosim_rows(table: Table, fmu, fmpy) -> None:
-    for o in every(fmu, "cosim", group="fmu"):
+    for o in every(fmu, "cosim", group="fmu", amplifier="averaged"):
+        rtf, step, name = float(o["median_rtf"]), float(o["us_per_step"]), o["case"]
+        target = AVERAGED_TARGETS.get(name)
+        table.row("fmu", f"{name}, averaged amplifiers (K={o['modes']}, {o['radial']} radial AMB, retainers), Rust master (fmi crate)",
+                  f"{rtf:.1f}x real time, {step:.2f} us/step", "", "",
+                  f">= {target:g}x: {met(rtf >= target)}" if target else "")
+    for o in every(fmu, "cosim", group="fmu", amplifier="switching"):
         rtf, step = float(o["median_rtf"]), float(o["us_per_step"])
         name = o["case"]
         target = TARGETS.get(name)

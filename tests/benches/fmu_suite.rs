@@ -6,7 +6,7 @@
 //! ```text
 //! linear case=<c> runs=<n> median_s=<t> min_s=<t> max_s=<t> loop_median_s=<t> amp_disk1_y=<m> phase_disk1_y=<rad> ...
 //! linear_fine case=<c> max_step=<s> amp_disk1_y=<m> ...   (untimed, a 1e-5 s internal step: the accuracy check)
-//! cosim case=<c> group=<g> modes=<K> radial=<n> seconds=<s> runs=<n> median_rtf=<x> us_per_step=<t> touchdowns=<n>
+//! cosim case=<c> group=<g> amplifier=<switching|averaged> modes=<K> radial=<n> seconds=<s> runs=<n> median_rtf=<x> us_per_step=<t> touchdowns=<n>
 //! overhead case=<c> call=<pair_step|exchange|amb_step|rotor_step> runs=<n> ns_per_call=<t>
 //! memory case=<c> baseline_kib=<n> first_pair_kib=<n> peak_kib=<n> second_pair_kib=<n>
 //! ```
@@ -158,9 +158,11 @@ impl Pair {
     }
 }
 
-/// The rotor at its rated speed with switching amplifiers and retainers (the machine as written).
-fn at_rated_speed(case: &Case) -> Settings {
-    Settings { reals: vec![("spin.initial_speed".into(), case.rated)], flags: vec![] }
+/// The rotor at its rated speed with switching amplifiers and retainers (the machine as written),
+/// or with the averaged amplifier (`amplifier.averaged`).
+fn at_rated_speed(case: &Case, averaged: bool) -> Settings {
+    let flags = if averaged { vec![("amplifier.averaged".into(), true)] } else { vec![] };
+    Settings { reals: vec![("spin.initial_speed".into(), case.rated)], flags }
 }
 
 fn touchdowns(pair: &mut Pair, rotor: &Fmu) -> i64 {
@@ -180,13 +182,13 @@ fn touchdowns(pair: &mut Pair, rotor: &Fmu) -> i64 {
 }
 
 /// Real-time factor of the coupled FMUs over `seconds` from a fresh start (median of RUNS after a warm-up).
-fn cosim_row(case: &Case, seconds: f64) {
+fn cosim_row(case: &Case, seconds: f64, averaged: bool) {
     let (rotor, amb) = (Fmu::load(&case.rotor), Fmu::load(&case.amb));
     let n = (seconds / H).round() as usize;
     let mut walls = Vec::new();
     let mut count = 0;
     for run in 0..=RUNS {
-        let mut pair = Pair::new(&rotor, &amb, &at_rated_speed(case));
+        let mut pair = Pair::new(&rotor, &amb, &at_rated_speed(case, averaged));
         let steps = if run == 0 { n / 5 } else { n };
         let t = Instant::now();
         for _ in 0..steps {
@@ -199,9 +201,10 @@ fn cosim_row(case: &Case, seconds: f64) {
     }
     let wall = median(&mut walls);
     println!(
-        "cosim case={} group={} modes={} radial={} seconds={seconds} runs={RUNS} median_rtf={:.4} us_per_step={:.4} touchdowns={count}",
+        "cosim case={} group={} amplifier={} modes={} radial={} seconds={seconds} runs={RUNS} median_rtf={:.4} us_per_step={:.4} touchdowns={count}",
         case.name,
         case.group,
+        if averaged { "averaged" } else { "switching" },
         case.modes,
         case.radial,
         seconds / wall,
@@ -342,12 +345,12 @@ fn memory_kib() -> (u64, u64) {
 fn memory_child(case: &Case) {
     let (rotor, amb) = (Fmu::load(&case.rotor), Fmu::load(&case.amb));
     let (_, baseline) = memory_kib();
-    let mut first = Pair::new(&rotor, &amb, &at_rated_speed(case));
+    let mut first = Pair::new(&rotor, &amb, &at_rated_speed(case, false));
     for _ in 0..1000 {
         first.step();
     }
     let (peak, after_first) = memory_kib();
-    let mut second = Pair::new(&rotor, &amb, &at_rated_speed(case));
+    let mut second = Pair::new(&rotor, &amb, &at_rated_speed(case, false));
     for _ in 0..1000 {
         second.step();
     }
@@ -368,10 +371,11 @@ fn memory_row(case: &Case) {
     print!("{}", String::from_utf8_lossy(&out.stdout));
 }
 
-/// For a profile (`--steps <case> <n>`, under valgrind --tool=callgrind with collection toggled on
-/// the FMI functions): `n` communication steps of the case's pair, as its row runs them.
+/// For a profile (`--steps <case> <n> [averaged]`, under valgrind --tool=callgrind with collection
+/// toggled on the FMI functions): `n` communication steps of the case's pair, as its row runs
+/// them (with the averaged amplifier if asked).
 /// The linear case runs its row's one response (1 s), whatever `n`.
-fn steps_only(case: &Case, n: usize) {
+fn steps_only(case: &Case, n: usize, averaged: bool) {
     let (rotor, amb) = (Fmu::load(&case.rotor), Fmu::load(&case.amb));
     if case.group == "linear" {
         black_box(linear_run(&rotor, None));
@@ -379,7 +383,7 @@ fn steps_only(case: &Case, n: usize) {
     }
     let settings = match case.group.as_str() {
         "overhead" | "linear" => linear_bearings(&rotor, 0.0),
-        _ => at_rated_speed(case),
+        _ => at_rated_speed(case, averaged),
     };
     let mut pair = Pair::new(&rotor, &amb, &settings);
     for _ in 0..n {
@@ -397,7 +401,8 @@ fn main() {
         return;
     }
     if let Some(i) = args.iter().position(|a| a == "--steps") {
-        steps_only(named(&args[i + 1]), args[i + 2].parse().expect("--steps <case> <count>"));
+        let averaged = args.get(i + 3).is_some_and(|a| a == "averaged");
+        steps_only(named(&args[i + 1]), args[i + 2].parse().expect("--steps <case> <count> [averaged]"), averaged);
         return;
     }
     // `cargo bench` passes `--bench`; other arguments pick groups or cases by name.
@@ -406,8 +411,11 @@ fn main() {
     for case in &cases {
         match case.group.as_str() {
             "linear" if wanted("linear", case) => linear_row(case),
-            "fmu" if wanted("fmu", case) => cosim_row(case, 1.0),
-            "scaling" if wanted("scaling", case) => cosim_row(case, 0.3),
+            "fmu" if wanted("fmu", case) => {
+                cosim_row(case, 1.0, false);
+                cosim_row(case, 1.0, true);
+            }
+            "scaling" if wanted("scaling", case) => cosim_row(case, 0.3, false),
             _ => {}
         }
     }

@@ -58,29 +58,30 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
 /// rotor held the coils do not interact: the magnets of all the bearings whose amplifiers share a
 /// clock run together through its ticks, as the lanes of one [`ClockedBank`].
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, hold: Hold, w: &mut Work) {
-    let switching = !p.settings.averaged_amplifier;
-    for bearing in 0..p.clocks.len() {
-        if is_linear(p, bearing) || (switching && clock_of(p, bearing).is_some()) {
-            continue; // linear bearings take no part; clocked ones run in their banks below
-        }
+    for i in 0..w.continuous.len() {
         let relaxation = w.relaxation.of(p.settings.amplifier_bandwidth, duration);
-        for m in p.bearing_magnets(bearing) {
+        for m in p.bearing_magnets(w.continuous[i]) {
             w.coil[m] = HeldCoil::new(p.magnet(m).0, held(w, hold, m));
             advance_continuous(p, s, inp, m, duration, &relaxation, w);
         }
     }
-    if switching {
-        let mut banks = std::mem::take(&mut w.banks);
-        for bank in &mut banks {
-            bank.load(s, inp, held_displacements(w, hold));
-            let ticks = advance_clocked(bank, s, inp, s.ticks[bank.bearings[0]], t0, t0 + duration);
-            for &b in &bank.bearings {
-                s.ticks[b] = ticks;
-            }
-            bank.store(s, duration, w);
+    let mut banks = std::mem::take(&mut w.banks);
+    for bank in &mut banks {
+        bank.load(s, inp, held_displacements(w, hold));
+        let ticks = advance_clocked(bank, s, inp, s.ticks[bank.bearings[0]], t0, t0 + duration);
+        for &b in &bank.bearings {
+            s.ticks[b] = ticks;
         }
-        w.banks = banks;
+        bank.store(s, duration, w);
     }
+    w.banks = banks;
+}
+
+/// The bearings whose coils follow the averaged amplifier (or an ideal current source): every
+/// bearing with magnets that is not in a [`ClockedBank`].
+pub fn continuous_bearings(p: &Plant) -> Vec<usize> {
+    let switching = !p.settings.averaged_amplifier;
+    (0..p.clocks.len()).filter(|&b| !is_linear(p, b) && !(switching && clock_of(p, b).is_some())).collect()
 }
 
 fn is_linear(p: &Plant, bearing: usize) -> bool {
@@ -98,6 +99,9 @@ fn clock_of(p: &Plant, bearing: usize) -> Option<f64> {
 /// t = 0).
 pub fn clocked_banks(p: &Plant) -> Vec<ClockedBank> {
     let mut banks: Vec<ClockedBank> = Vec::new();
+    if p.settings.averaged_amplifier {
+        return banks;
+    }
     for b in 0..p.clocks.len() {
         let Some(period) = clock_of(p, b) else {
             continue;
@@ -266,6 +270,8 @@ pub struct ClockedBank {
     twice_integral: Vec<f64>,
     /// The voltage of the latest interval (V).
     voltage: Vec<f64>,
+    /// The displacement towards each magnet over the half step (m).
+    held: Vec<f64>,
 }
 
 /// Lanes per vector register (AVX2: four f64).
@@ -313,6 +319,7 @@ impl ClockedBank {
             &mut self.square,
             &mut self.twice_integral,
             &mut self.voltage,
+            &mut self.held,
         ] {
             v.resize(lanes, 0.0);
         }
@@ -322,16 +329,23 @@ impl ClockedBank {
     /// towards each magnet (the inductance L = L0 S / (S - y) and the force F = C (I / (S0 - y))^2
     /// with I = Psi / L, each gap kept above [`super::magnet::MIN_GAP_FRACTION`] of its size).
     fn load(&mut self, s: &State, inp: &Inputs, y: &[f64]) {
+        let n = self.magnet.len();
+        let (flux, level, last_error, command, held) = (&mut self.flux[..n], &mut self.level[..n], &mut self.last_error[..n], &mut self.command[..n], &mut self.held[..n]);
         for (k, &m) in self.magnet.iter().enumerate() {
-            self.flux[k] = s.flux[m];
-            self.level[k] = s.level[m].sign();
-            self.last_error[k] = s.last_error[m];
-            self.command[k] = inp.current_command[m];
-            let gap = (self.s[k] - y[m]).max(super::magnet::MIN_GAP_FRACTION * self.s[k]);
-            let gap0 = (self.s0[k] - y[m]).max(super::magnet::MIN_GAP_FRACTION * self.s0[k]);
-            self.inverse_inductance[k] = gap * self.inverse_l0_s[k];
-            self.force_coefficient[k] = self.force_constant[k] * (self.inverse_inductance[k] / gap0).powi(2);
-            self.rate[k] = self.resistance[k] * self.inverse_inductance[k];
+            flux[k] = s.flux[m];
+            level[k] = s.level[m].sign();
+            last_error[k] = s.last_error[m];
+            command[k] = inp.current_command[m];
+            held[k] = y[m];
+        }
+        let (gap_size, gap0_size, inverse_l0_s, resistance, force_constant) = (&self.s[..n], &self.s0[..n], &self.inverse_l0_s[..n], &self.resistance[..n], &self.force_constant[..n]);
+        let (inverse_inductance, force_coefficient, rate) = (&mut self.inverse_inductance[..n], &mut self.force_coefficient[..n], &mut self.rate[..n]);
+        for k in 0..n {
+            let gap = (gap_size[k] - held[k]).max(super::magnet::MIN_GAP_FRACTION * gap_size[k]);
+            let gap0 = (gap0_size[k] - held[k]).max(super::magnet::MIN_GAP_FRACTION * gap0_size[k]);
+            inverse_inductance[k] = gap * inverse_l0_s[k];
+            force_coefficient[k] = force_constant[k] * (inverse_inductance[k] * inverse_inductance[k]) / (gap0 * gap0);
+            rate[k] = resistance[k] * inverse_inductance[k];
         }
     }
 
@@ -381,12 +395,15 @@ impl ClockedBank {
     /// Back into the state: flux, level, last error; each magnet's mean force over `duration`
     /// and its voltage over the last interval.
     fn store(&self, s: &mut State, duration: f64, w: &mut Work) {
+        let n = self.magnet.len();
+        let (flux, level, last_error, force_coefficient, twice_integral, voltage) = (&self.flux[..n], &self.level[..n], &self.last_error[..n], &self.force_coefficient[..n], &self.twice_integral[..n], &self.voltage[..n]);
+        let half_over_duration = 0.5 / duration;
         for (k, &m) in self.magnet.iter().enumerate() {
-            s.flux[m] = self.flux[k];
-            s.level[m] = Level::from_sign(self.level[k]);
-            s.last_error[m] = self.last_error[k];
-            w.mean_magnet_force[m] = self.force_coefficient[k] * 0.5 * self.twice_integral[k] / duration;
-            w.voltage[m] = self.voltage[k];
+            s.flux[m] = flux[k];
+            s.level[m] = Level::from_sign(level[k]);
+            s.last_error[m] = last_error[k];
+            w.mean_magnet_force[m] = force_coefficient[k] * twice_integral[k] * half_over_duration;
+            w.voltage[m] = voltage[k];
         }
     }
 }
@@ -505,19 +522,24 @@ fn delayed_command(ring: &mut [f64], command: f64, tick: u64) -> f64 {
     std::mem::replace(&mut ring[slot], command)
 }
 
-/// T1 dYs/dt + Ys = Y over dt for Y linear in time from its start to its end value (exact).
-pub fn advance_sensors(p: &Plant, s: &mut State, dt: f64, w: &Work) {
-    let n = 2 * p.radial.len();
+/// T1 dYs/dt + Ys = Y over dt for Y linear in time from its start to its end value (exact):
+/// Ys(t) = Y(t) - T1 slope + (Ys(0) - Y(0) + T1 slope) exp(-t / T1), with exp(-dt / T1) of each
+/// channel cached for the step length.
+pub fn advance_sensors(p: &Plant, s: &mut State, dt: f64, w: &mut Work) {
+    if w.sensor_step != dt {
+        let n = 2 * p.radial.len();
+        for c in 0..p.channel_count() {
+            let lag = if c < n { p.sensors[c / 2].lag } else { p.axial[c - n].sensor_lag };
+            w.sensor_lag[c] = lag;
+            w.sensor_decay[c] = if lag > 0.0 { decay(dt / lag) } else { 0.0 };
+        }
+        w.sensor_step = dt;
+    }
+    let inverse_dt = 1.0 / dt;
     for c in 0..p.channel_count() {
-        let lag = if c < n { p.sensors[c / 2].lag } else { p.axial[c - n].sensor_lag };
-        let (y0, y1) = (w.sensor_start[c], w.sensor_end[c]);
-        s.sensor[c] = if lag > 0.0 {
-            // Ys(t) = Y(t) - T1 slope + (Ys(0) - Y(0) + T1 slope) exp(-t / T1).
-            let slope = (y1 - y0) / dt;
-            y1 - lag * slope + (s.sensor[c] - y0 + lag * slope) * decay(dt / lag)
-        } else {
-            y1
-        };
+        let (y0, y1, lag) = (w.sensor_start[c], w.sensor_end[c], w.sensor_lag[c]);
+        let lagged_slope = lag * (y1 - y0) * inverse_dt;
+        s.sensor[c] = y1 - lagged_slope + (s.sensor[c] - y0 + lagged_slope) * w.sensor_decay[c];
     }
 }
 

@@ -41,8 +41,10 @@ pub struct Work {
     pub(super) mean_magnet_force: Vec<f64>,
     /// Each coil with the rotor held for the current half step.
     pub(super) coil: Vec<super::coils::HeldCoil>,
-    /// The clocked coils, a bank of lanes per amplifier clock.
+    /// The clocked coils, a bank of lanes per amplifier clock, and the bearings whose coils run
+    /// continuously (averaged amplifier).
     pub(super) banks: Vec<super::coils::ClockedBank>,
+    pub(super) continuous: Vec<usize>,
     /// The averaged current loop's factors for the last half-step length.
     pub(super) relaxation: super::coils::RelaxationCache,
     /// The accelerations at the step's start: modal (both planes), spin, axial.
@@ -56,6 +58,10 @@ pub struct Work {
     pub(super) magnet_end: Vec<f64>,
     pub(super) sensor_start: Vec<f64>,
     pub(super) sensor_end: Vec<f64>,
+    /// Each sensor channel's lag T1 and exp(-h / T1) for the step length `sensor_step`.
+    pub(super) sensor_lag: Vec<f64>,
+    pub(super) sensor_decay: Vec<f64>,
+    pub(super) sensor_step: f64,
     /// Displacements (y, z) of every section of `Plant::section_rows_t` at the start and the end.
     section_start: [Vec<f64>; 2],
     section_end: [Vec<f64>; 2],
@@ -107,6 +113,7 @@ impl Work {
             mean_magnet_force: vec![0.0; magnets],
             coil: vec![Default::default(); magnets],
             banks: Vec::new(),
+            continuous: Vec::new(),
             relaxation: Default::default(),
             start_spin: 0.0,
             start_axial: vec![0.0; axial_force.len()],
@@ -114,6 +121,9 @@ impl Work {
             magnet_end: vec![0.0; magnets],
             sensor_start: vec![0.0; channels],
             sensor_end: vec![0.0; channels],
+            sensor_lag: vec![0.0; channels],
+            sensor_decay: vec![0.0; channels],
+            sensor_step: f64::NAN,
             section_start: [Vec::new(), Vec::new()],
             section_end: [Vec::new(), Vec::new()],
             coupling_at: [vec![f64::NAN; modes], vec![f64::NAN; modes]],
@@ -138,6 +148,7 @@ impl Work {
         self.flow_cache.clear();
         self.flow_cache.resize_with(p.flows.len(), || [FlowCache::with_modes(p.modes), FlowCache::with_modes(p.modes)]);
         self.banks = super::coils::clocked_banks(p);
+        self.continuous = super::coils::continuous_bearings(p);
         for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
             v.resize(p.section_columns(), 0.0);
         }
@@ -260,9 +271,9 @@ fn contact_refinement(p: &Plant, s: &State, h: f64) -> usize {
     for (j, (row, retainer)) in p.retainers.iter().enumerate() {
         let u = p.displacement(row, s);
         let v = p.velocity(row, s);
-        let distance = (retainer.offset[0] - u[0]).hypot(retainer.offset[1] - u[1]);
+        let distance = ((retainer.offset[0] - u[0]).powi(2) + (retainer.offset[1] - u[1]).powi(2)).sqrt();
         let gap = retainer.clearance - distance;
-        if gap < 2.0 * h * v[0].hypot(v[1]) || s.in_contact[j] {
+        if gap < 2.0 * h * (v[0] * v[0] + v[1] * v[1]).sqrt() || s.in_contact[j] {
             parts = parts.max((h * p.contact_frequency[j] / CONTACT_STEP).ceil() as usize);
         }
     }

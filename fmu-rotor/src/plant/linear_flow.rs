@@ -42,7 +42,9 @@ pub struct LinearFlow {
     pub values: Vec<f64>,
 }
 
-/// The cosines and sines (or their hyperbolic versions) of one step length.
+/// The cosines and sines (or their hyperbolic versions) of one step length. A quasi-static
+/// component has c = s / w = -w s = s / 2 = 0 and forced = 1 / lambda, so that the same formulas
+/// give it q = g / lambda, v = 0 (no branch per component).
 #[derive(Clone, Debug, Default)]
 pub struct FlowCache {
     step: f64,
@@ -52,8 +54,8 @@ pub struct FlowCache {
     w_s: Vec<f64>,
     /// The forced response (1 - cos(w h)) / lambda (h^2 / 2 for lambda = 0).
     forced: Vec<f64>,
-    /// 1 / lambda for a quasi-static component, 0 for a dynamic one.
-    compliance: Vec<f64>,
+    /// The held acceleration's share of the velocity, sin(w h) / (2 w).
+    half_s: Vec<f64>,
 }
 
 impl FlowCache {
@@ -65,7 +67,7 @@ impl FlowCache {
             s_over_w: vec![0.0; n],
             w_s: vec![0.0; n],
             forced: vec![0.0; n],
-            compliance: vec![0.0; n],
+            half_s: vec![0.0; n],
         }
     }
 }
@@ -112,16 +114,14 @@ impl LinearFlow {
     pub fn finish(&self, v: &mut [f64], g: &[f64], cache: &FlowCache, z: &mut [f64]) {
         match &self.vectors {
             None => {
-                for j in 0..v.len() {
-                    if cache.compliance[j] == 0.0 {
-                        v[j] += 0.5 * cache.s_over_w[j] * g[j];
-                    }
+                for ((vj, gj), half_s) in v.iter_mut().zip(g).zip(&cache.half_s) {
+                    *vj += half_s * gj;
                 }
             }
             Some(qm) => {
                 qm.mul_transpose(g, z);
-                for ((zj, s), quasi_static) in z.iter_mut().zip(&cache.s_over_w).zip(&cache.compliance) {
-                    *zj *= if *quasi_static == 0.0 { 0.5 * s } else { 0.0 };
+                for (zj, half_s) in z.iter_mut().zip(&cache.half_s) {
+                    *zj *= half_s;
                 }
                 qm.mul_add(1.0, z, v);
             }
@@ -137,7 +137,7 @@ impl LinearFlow {
         cache.s_over_w.resize(n, 0.0);
         cache.w_s.resize(n, 0.0);
         cache.forced.resize(n, 0.0);
-        cache.compliance.resize(n, 0.0);
+        cache.half_s.resize(n, 0.0);
         for (j, &lambda) in self.values.iter().enumerate() {
             let (c, s_over_w, w_s) = if lambda > 0.0 {
                 let w = lambda.sqrt();
@@ -150,12 +150,14 @@ impl LinearFlow {
             } else {
                 (1.0, h, 0.0)
             };
-            cache.c[j] = c;
-            cache.s_over_w[j] = s_over_w;
-            cache.w_s[j] = w_s;
-            cache.forced[j] = if lambda == 0.0 { 0.5 * h * h } else { (1.0 - c) / lambda };
-            let stiff = lambda > 0.0 && lambda.sqrt() * h > QUASI_STATIC;
-            cache.compliance[j] = if stiff { 1.0 / lambda } else { 0.0 };
+            let quasi_static = lambda > 0.0 && lambda.sqrt() * h > QUASI_STATIC;
+            if quasi_static {
+                (cache.c[j], cache.s_over_w[j], cache.w_s[j], cache.half_s[j]) = (0.0, 0.0, 0.0, 0.0);
+                cache.forced[j] = 1.0 / lambda;
+            } else {
+                (cache.c[j], cache.s_over_w[j], cache.w_s[j], cache.half_s[j]) = (c, s_over_w, w_s, 0.5 * s_over_w);
+                cache.forced[j] = if lambda == 0.0 { 0.5 * h * h } else { (1.0 - c) / lambda };
+            }
         }
         cache.step = h;
     }
@@ -163,14 +165,12 @@ impl LinearFlow {
 
 /// (q, v) <- [[c, s/w], [-w s, c]] (q, v) plus the held acceleration's response, per component.
 fn turn(q: &mut [f64], v: &mut [f64], g: &[f64], cache: &FlowCache) {
-    for j in 0..q.len() {
-        if cache.compliance[j] != 0.0 {
-            (q[j], v[j]) = (cache.compliance[j] * g[j], 0.0);
-            continue;
-        }
+    let n = q.len();
+    let (v, g, c, s_over_w, w_s, forced, half_s) = (&mut v[..n], &g[..n], &cache.c[..n], &cache.s_over_w[..n], &cache.w_s[..n], &cache.forced[..n], &cache.half_s[..n]);
+    for j in 0..n {
         let (q0, v0) = (q[j], v[j]);
-        q[j] = cache.c[j] * q0 + cache.s_over_w[j] * v0 + cache.forced[j] * g[j];
-        v[j] = cache.w_s[j] * q0 + cache.c[j] * v0 + 0.5 * cache.s_over_w[j] * g[j];
+        q[j] = c[j] * q0 + s_over_w[j] * v0 + forced[j] * g[j];
+        v[j] = w_s[j] * q0 + c[j] * v0 + half_s[j] * g[j];
     }
 }
 

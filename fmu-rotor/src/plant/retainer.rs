@@ -45,7 +45,8 @@ impl Retainer {
 
     /// Whether the rotor centre at `u` is beyond the clearance (the condition for a contact force).
     pub fn touches(&self, u: [f64; 2]) -> bool {
-        (self.offset[0] - u[0]).hypot(self.offset[1] - u[1]) > self.clearance
+        let delta = [self.offset[0] - u[0], self.offset[1] - u[1]];
+        delta[0] * delta[0] + delta[1] * delta[1] > self.clearance * self.clearance
     }
 
     /// The contact of a rotor centre at `u` moving with `v`, spinning at `omega` (11)-(16).
