@@ -146,28 +146,30 @@ mod avx {
     #[target_feature(enable = "avx")]
     pub unsafe fn add_transposed_products(data: &[f64], rows: usize, columns: usize, [sx, sy]: [f64; 2], [x, y]: [&[f64]; 2], [out_x, out_y]: [&mut [f64]; 2]) {
         let blocks = columns / super::BLOCK;
-        let p = data.as_ptr();
+        let (p, px, py) = (data.as_ptr(), x.as_ptr(), y.as_ptr());
+        let (scale_x, scale_y) = (_mm256_set1_pd(sx), _mm256_set1_pd(sy));
         for first in (0..blocks).map(|b| b * super::BLOCK) {
             let mut sum_x = _mm256_setzero_pd();
             let mut sum_y = _mm256_setzero_pd();
             for i in 0..rows {
-                // SAFETY: i * columns + first + 3 < rows * columns.
-                let part = unsafe { _mm256_loadu_pd(p.add(i * columns + first)) };
-                sum_x = _mm256_add_pd(sum_x, _mm256_mul_pd(_mm256_set1_pd(x[i]), part));
-                sum_y = _mm256_add_pd(sum_y, _mm256_mul_pd(_mm256_set1_pd(y[i]), part));
+                // SAFETY: i * columns + first + 3 < rows * columns, and i < rows <= x.len(), y.len().
+                unsafe {
+                    let part = _mm256_loadu_pd(p.add(i * columns + first));
+                    sum_x = _mm256_add_pd(sum_x, _mm256_mul_pd(_mm256_broadcast_sd(&*px.add(i)), part));
+                    sum_y = _mm256_add_pd(sum_y, _mm256_mul_pd(_mm256_broadcast_sd(&*py.add(i)), part));
+                }
             }
-            let (mut lanes_x, mut lanes_y) = ([0.0; super::BLOCK], [0.0; super::BLOCK]);
-            // SAFETY: the arrays hold four values each.
+            // SAFETY: first + 3 < columns <= out_x.len(), out_y.len().
             unsafe {
-                _mm256_storeu_pd(lanes_x.as_mut_ptr(), sum_x);
-                _mm256_storeu_pd(lanes_y.as_mut_ptr(), sum_y);
-            }
-            for l in 0..super::BLOCK {
-                out_x[first + l] += sx * lanes_x[l];
-                out_y[first + l] += sy * lanes_y[l];
+                let ox = out_x.as_mut_ptr().add(first);
+                let oy = out_y.as_mut_ptr().add(first);
+                _mm256_storeu_pd(ox, _mm256_add_pd(_mm256_loadu_pd(ox), _mm256_mul_pd(scale_x, sum_x)));
+                _mm256_storeu_pd(oy, _mm256_add_pd(_mm256_loadu_pd(oy), _mm256_mul_pd(scale_y, sum_y)));
             }
         }
-        super::tail_transposed_products(data, rows, columns, blocks * super::BLOCK, [sx, sy], [x, y], [out_x, out_y]);
+        if blocks * super::BLOCK < columns {
+            super::tail_transposed_products(data, rows, columns, blocks * super::BLOCK, [sx, sy], [x, y], [out_x, out_y]);
+        }
     }
 }
 

@@ -41,40 +41,51 @@ impl InnerDamping {
     #[allow(clippy::too_many_arguments)]
     pub fn add_forces(&self, omega_k: &[f64], a: &[f64], b: &[f64], va: &[f64], vb: &[f64], angle: (f64, f64), speed: f64, ga: &mut [f64], gb: &mut [f64]) {
         if self.alpha == 1.0 {
-            self.add_forces_with(f64::abs, omega_k, a, b, va, vb, angle, speed, ga, gb);
+            add_forces_linear_in_amplitude(&self.coefficient, omega_k, a, b, va, vb, angle, speed, ga, gb);
         } else {
             let alpha = self.alpha;
-            self.add_forces_with(|q: f64| q.abs().powf(alpha), omega_k, a, b, va, vb, angle, speed, ga, gb);
+            add_forces_of(&self.coefficient, |q: f64| q.abs().powf(alpha), omega_k, a, b, va, vb, angle, speed, ga, gb);
         }
     }
+}
 
-    /// [`InnerDamping::add_forces`] with |q|^alpha given as `amplitude` (the plain |q| of alpha = 1
-    /// lets the loop run without branches).
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn add_forces_with(&self, amplitude: impl Fn(f64) -> f64, omega_k: &[f64], a: &[f64], b: &[f64], va: &[f64], vb: &[f64], angle: (f64, f64), speed: f64, ga: &mut [f64], gb: &mut [f64]) {
-        let (sin, cos) = angle;
-        let n = self.coefficient.len();
-        let (a, b, va, vb, omega_k, ga, gb) = (&a[..n], &b[..n], &va[..n], &vb[..n], &omega_k[..n], &mut ga[..n], &mut gb[..n]);
-        for k in 0..n {
-            let c = self.coefficient[k];
-            let rot_a = a[k] * cos + b[k] * sin;
-            let rot_b = -a[k] * sin + b[k] * cos;
-            let rate_a = va[k] * cos + vb[k] * sin + speed * rot_b;
-            let rate_b = -va[k] * sin + vb[k] * cos - speed * rot_a;
-            let f_a = -c * amplitude(rot_a) * smooth_sign(rate_a, rot_a, omega_k[k]);
-            let f_b = -c * amplitude(rot_b) * smooth_sign(rate_b, rot_b, omega_k[k]);
-            ga[k] += f_a * cos - f_b * sin;
-            gb[k] += f_a * sin + f_b * cos;
-        }
+/// [`InnerDamping::add_forces`] for alpha = 1 (the paper's linear law in the amplitude, |q|): in
+/// vector lanes, without branches (compiled also for AVX2, chosen at run time, with the same
+/// arithmetic).
+#[allow(clippy::too_many_arguments)]
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn add_forces_linear_in_amplitude(coefficient: &[f64], omega_k: &[f64], a: &[f64], b: &[f64], va: &[f64], vb: &[f64], angle: (f64, f64), speed: f64, ga: &mut [f64], gb: &mut [f64]) {
+    add_forces_of(coefficient, f64::abs, omega_k, a, b, va, vb, angle, speed, ga, gb);
+}
+
+/// The forces (10) of the friction R_i = -r_i chi |q_i|^alpha sign(dq_i/dt), with r_i chi of each
+/// mode in `coefficient` and |q|^alpha given as `amplitude`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn add_forces_of(coefficient: &[f64], amplitude: impl Fn(f64) -> f64, omega_k: &[f64], a: &[f64], b: &[f64], va: &[f64], vb: &[f64], angle: (f64, f64), speed: f64, ga: &mut [f64], gb: &mut [f64]) {
+    let (sin, cos) = angle;
+    let n = coefficient.len();
+    let (a, b, va, vb, omega_k, ga, gb) = (&a[..n], &b[..n], &va[..n], &vb[..n], &omega_k[..n], &mut ga[..n], &mut gb[..n]);
+    for k in 0..n {
+        let c = coefficient[k];
+        let rot_a = a[k] * cos + b[k] * sin;
+        let rot_b = -a[k] * sin + b[k] * cos;
+        let rate_a = va[k] * cos + vb[k] * sin + speed * rot_b;
+        let rate_b = -va[k] * sin + vb[k] * cos - speed * rot_a;
+        let f_a = -c * amplitude(rot_a) * smooth_sign(rate_a, rot_a, omega_k[k]);
+        let f_b = -c * amplitude(rot_b) * smooth_sign(rate_b, rot_b, omega_k[k]);
+        ga[k] += f_a * cos - f_b * sin;
+        gb[k] += f_a * sin + f_b * cos;
     }
 }
 
 /// sign(v) regularised over a window proportional to the oscillation's speed amplitude:
 /// v / sqrt(v^2 + eps^2) with eps^2 = eta^2 (omega^2 q^2 + v^2), in one square root.
+#[inline(always)]
 fn smooth_sign(v: f64, q: f64, omega: f64) -> f64 {
     let eta2 = SIGN_REGULARISATION * SIGN_REGULARISATION;
     // At rest (v = q = 0) the smallest positive denominator gives 0 / tiny = 0, without a branch.
-    let denominator = (v * v * (1.0 + eta2) + eta2 * omega * omega * q * q).max(f64::MIN_POSITIVE);
+    let denominator = v * v * (1.0 + eta2) + eta2 * omega * omega * q * q;
+    let denominator = if denominator > f64::MIN_POSITIVE { denominator } else { f64::MIN_POSITIVE };
     v / denominator.sqrt()
 }

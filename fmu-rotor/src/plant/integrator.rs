@@ -65,6 +65,10 @@ pub struct Work {
     /// Displacements (y, z) of every section of `Plant::section_rows_t` at the start and the end.
     section_start: [Vec<f64>; 2],
     section_end: [Vec<f64>; 2],
+    /// The radial bearings' force remainders F + s_b y along y and z (N).
+    remainder: [Vec<f64>; 2],
+    /// Each retainer's position and velocity (y, z) before a step.
+    retainer_motion: [Vec<f64>; 4],
     /// The coupling forces (E - G) a and (E - G) b, and the positions they were computed at (they
     /// hold from one step's end to the next step's start, where the rotor has not moved).
     coupling_at: [Vec<f64>; 2],
@@ -126,6 +130,8 @@ impl Work {
             sensor_step: f64::NAN,
             section_start: [Vec::new(), Vec::new()],
             section_end: [Vec::new(), Vec::new()],
+            retainer_motion: Default::default(),
+            remainder: [vec![0.0; radial_force.len() / 2], vec![0.0; radial_force.len() / 2]],
             coupling_at: [vec![f64::NAN; modes], vec![f64::NAN; modes]],
             coupling_force: [vec![0.0; modes], vec![0.0; modes]],
             flow_cache: Vec::new(),
@@ -151,6 +157,9 @@ impl Work {
         self.continuous = super::coils::continuous_bearings(p);
         for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
             v.resize(p.section_columns(), 0.0);
+        }
+        for v in &mut self.retainer_motion {
+            v.resize(p.retainer_columns(), 0.0);
         }
     }
 
@@ -239,7 +248,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
         let steps = (span / p.settings.max_step * (1.0 - 1e-12)).ceil().max(1.0) as usize;
         let h = w.steady_step(span / steps as f64);
         for _ in 0..steps {
-            let parts = contact_refinement(p, s, h);
+            let parts = contact_refinement(p, s, h, w);
             for _ in 0..parts {
                 step(p, s, inp, tun, ramp, h / parts as f64, w);
                 stepped = true;
@@ -266,14 +275,22 @@ const CONTACT_STEP: f64 = 0.02;
 /// How many parts a step of length h is split into: more than one while a retainer is in contact
 /// or could be reached within two steps at the current speed, so that omega_c h <= CONTACT_STEP
 /// with the contact frequency omega_c = sqrt(C sum_k h_k^2 / m0) of that retainer.
-fn contact_refinement(p: &Plant, s: &State, h: f64) -> usize {
+fn contact_refinement(p: &Plant, s: &State, h: f64, w: &mut Work) -> usize {
+    if p.retainers.is_empty() {
+        return 1;
+    }
+    let columns = p.retainer_columns();
+    let [uy, uz, vy, vz] = &mut w.retainer_motion;
+    for v in [&mut *uy, &mut *uz, &mut *vy, &mut *vz] {
+        v.fill(0.0);
+    }
+    super::dense::add_transposed_products(&p.retainer_rows_t, columns, [1.0, 1.0], [&s.a, &s.b], [uy, uz]);
+    super::dense::add_transposed_products(&p.retainer_rows_t, columns, [1.0, 1.0], [&s.va, &s.vb], [vy, vz]);
     let mut parts = 1usize;
-    for (j, (row, retainer)) in p.retainers.iter().enumerate() {
-        let u = p.displacement(row, s);
-        let v = p.velocity(row, s);
-        let distance = ((retainer.offset[0] - u[0]).powi(2) + (retainer.offset[1] - u[1]).powi(2)).sqrt();
+    for (j, (_, retainer)) in p.retainers.iter().enumerate() {
+        let distance = ((retainer.offset[0] - uy[j]).powi(2) + (retainer.offset[1] - uz[j]).powi(2)).sqrt();
         let gap = retainer.clearance - distance;
-        if gap < 2.0 * h * (v[0] * v[0] + v[1] * v[1]).sqrt() || s.in_contact[j] {
+        if gap < 2.0 * h * (vy[j] * vy[j] + vz[j] * vz[j]).sqrt() || s.in_contact[j] {
             parts = parts.max((h * p.contact_frequency[j] / CONTACT_STEP).ceil() as usize);
         }
     }
@@ -565,11 +582,12 @@ fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: 
 }
 
 /// Magnet (or linear-bearing) forces; the generalized force is the remainder F + s_b y over the
-/// stiffness s_b that the linear flow already carries.
+/// stiffness s_b that the linear flow already carries, added through the rows H of every bearing
+/// in one pass.
 fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, e: Evaluation, w: &mut Work) {
     let (magnets, epoch) = (e.magnets, e.epoch);
+    let recorded = if e.at == Hold::Start { &w.magnet_start } else { &w.magnet_end };
     for (i, b) in p.radial.iter().enumerate() {
-        let recorded = if e.at == Hold::Start { &w.magnet_start } else { &w.magnet_end };
         let y = [recorded[4 * i], recorded[4 * i + 2]];
         let linear = matches!(p.settings.laws[i], super::BearingLaw::Linear { .. });
         let v = if linear { p.velocity(&b.row, s) } else { [0.0; 2] };
@@ -589,13 +607,11 @@ fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, e: Evaluation, w:
                 (super::BearingLaw::Linear { stiffness }, false) => -stiffness * y[axis] - tun.linear_damping[i] * v[axis],
             };
             w.radial_force[2 * i + axis] = force;
-            let remainder = force + p.nominal_stiffness(2 * i + axis, epoch) * y[axis];
-            let g = if axis == 0 { &mut w.ga } else { &mut w.gb };
-            for (gk, hk) in g.iter_mut().zip(&b.row) {
-                *gk += hk * remainder;
-            }
+            w.remainder[axis][i] = force + p.nominal_stiffness(2 * i + axis, epoch) * y[axis];
         }
     }
+    let [remainder_y, remainder_z] = &w.remainder;
+    super::dense::add_transposed_products(&p.radial_rows, p.modes, [1.0, 1.0], [remainder_y, remainder_z], [&mut w.ga, &mut w.gb]);
 }
 
 /// Retainer contacts at the recorded positions `at`; returns the friction torque about +x.

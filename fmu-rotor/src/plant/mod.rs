@@ -23,6 +23,14 @@ use magnet::Magnet;
 use retainer::Retainer;
 use rotor_model::ModalModel;
 
+/// Modal rows (each K long) transposed into K rows of their count rounded up to whole blocks of
+/// [`dense::add_transposed_products`] (zeros after the last), so that one pass over the modal
+/// coordinates gives all their values.
+fn transposed_rows(rows: &[&Vec<f64>], modes: usize) -> Vec<f64> {
+    let padding = rows.len().next_multiple_of(dense::BLOCK) - rows.len();
+    (0..modes).flat_map(|k| rows.iter().map(move |row| row[k]).chain(std::iter::repeat_n(0.0, padding))).collect()
+}
+
 /// How a radial AMB acts on the rotor.
 #[derive(Clone, Debug, PartialEq)]
 pub enum BearingLaw {
@@ -128,6 +136,11 @@ pub struct Plant {
     /// after the last section), so that all their displacements come from one pass over the modal
     /// coordinates, in whole blocks of the dense kernel.
     pub section_rows_t: Vec<f64>,
+    /// The rows H of the radial bearings, one after the other (bearings x K).
+    pub radial_rows: Vec<f64>,
+    /// The retainers' rows alone, transposed the same way ([`Plant::retainer_columns`] wide), for
+    /// their positions and velocities before each step.
+    pub retainer_rows_t: Vec<f64>,
     /// The magnets of every bearing (indices into the magnet order).
     pub magnets_of_bearing: Vec<std::ops::Range<usize>>,
     /// The axis failure times, ascending: configuration e holds from epochs[e - 1] to epochs[e].
@@ -311,6 +324,8 @@ impl Plant {
                 .collect(),
             magnets_of_bearing: Vec::new(),
             section_rows_t: Vec::new(),
+            retainer_rows_t: Vec::new(),
+            radial_rows: Vec::new(),
             epochs: Vec::new(),
             flows: Vec::new(),
             settings,
@@ -318,6 +333,8 @@ impl Plant {
         plant.schedule_axis_failures();
         plant.clocks = plant.clock_periods();
         plant.section_rows_t = plant.transposed_section_rows();
+        plant.radial_rows = plant.radial.iter().flat_map(|b| b.row.iter().copied()).collect();
+        plant.retainer_rows_t = transposed_rows(&plant.retainers.iter().map(|(row, _)| row).collect::<Vec<_>>(), plant.modes);
         let n = 4 * plant.radial.len();
         plant.magnets_of_bearing = (0..plant.radial.len()).map(|b| 4 * b..4 * b + 4).chain((0..plant.axial.len()).map(|j| n + 2 * j..n + 2 * j + 2)).collect();
         plant
@@ -384,6 +401,11 @@ impl Plant {
         self.section_count().next_multiple_of(dense::BLOCK)
     }
 
+    /// The retainers rounded up to whole blocks of [`dense::add_transposed_products`].
+    pub fn retainer_columns(&self) -> usize {
+        self.retainers.len().next_multiple_of(dense::BLOCK)
+    }
+
     fn transposed_section_rows(&self) -> Vec<f64> {
         let rows: Vec<&Vec<f64>> = self
             .radial
@@ -392,8 +414,7 @@ impl Plant {
             .chain(self.sensors.iter().map(|s| &s.row))
             .chain(self.retainers.iter().map(|(row, _)| row))
             .collect();
-        let padding = self.section_columns() - rows.len();
-        (0..self.modes).flat_map(|k| rows.iter().map(move |row| row[k]).chain(std::iter::repeat_n(0.0, padding))).collect()
+        transposed_rows(&rows, self.modes)
     }
 
     /// The displacements (y, z) of every section of [`Plant::section_rows_t`] into `y`, `z`

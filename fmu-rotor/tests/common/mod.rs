@@ -1,5 +1,5 @@
 //! A small horizontal test rotor and helpers to drive the rotor FMU's model from Rust.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 pub use rotor_model::response::harmonic;
 use fmu_rotor::RotorFmu;
