@@ -46,25 +46,28 @@ unsafe fn with_instance<M: CoSimModel>(c: fmi2Component, func: &str, mask: Mask,
         }
         body(instance)
     }));
-    let outcome = outcome.unwrap_or_else(|p| Err(Fail::Model(format!("the model panicked: {}", panic_message(p.as_ref())))));
-    let report = catch_unwind(AssertUnwindSafe(|| report(&mut *instance, func, outcome)));
+    let failure = match outcome {
+        Ok(Ok(status)) => return status,
+        Ok(Err(failure)) => failure,
+        Err(p) => Fail::Model(format!("the model panicked: {}", panic_message(p.as_ref()))),
+    };
+    let report = catch_unwind(AssertUnwindSafe(|| report(&mut *instance, func, failure)));
     report.unwrap_or(Status::Error)
 }
 
 /// Logs a failure and moves the instance to the state it calls for.
-fn report<M: CoSimModel>(instance: &mut Instance<M>, func: &str, outcome: Res) -> Status {
-    match outcome {
-        Ok(status) => status,
-        Err(Fail::Usage(m)) => {
+fn report<M: CoSimModel>(instance: &mut Instance<M>, func: &str, failure: Fail) -> Status {
+    match failure {
+        Fail::Usage(m) => {
             instance.log.status(Status::Error, &format!("{func}: {m}"));
             Status::Error
         }
-        Err(Fail::Model(m)) => {
+        Fail::Model(m) => {
             instance.core.phase = Phase::Error;
             instance.log.status(Status::Error, &format!("{func}: {m}"));
             Status::Error
         }
-        Err(Fail::Fatal(m)) => {
+        Fail::Fatal(m) => {
             instance.core.phase = Phase::Fatal;
             instance.log.status(Status::Fatal, &format!("{func}: {m}"));
             Status::Fatal

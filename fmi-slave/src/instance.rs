@@ -139,23 +139,25 @@ impl<M: CoSimModel> Instance<M> {
         Ok(Status::Ok)
     }
 
-    fn lookup(&self, t: VarType, vr: u32) -> Result<&crate::variables::VarInfo, Fail> {
-        self.vars.get(t, vr).map_err(Fail::Usage)
+    /// Every reference of a get must name a variable of type `t`.
+    fn check_get(&self, t: VarType, vrs: &[u32]) -> Result<(), Fail> {
+        for &vr in vrs {
+            self.vars.check_get(t, vr).map_err(Fail::Usage)?;
+        }
+        Ok(())
     }
 
     /// fmi2GetReal (spec 2.1.7).
     pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Res {
-        for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            self.lookup(VarType::Real, vr)?;
-            *slot = self.model.get_real(vr).map_err(Fail::Model)?;
-        }
+        self.check_get(VarType::Real, vrs)?;
+        self.model.get_reals(vrs, out).map_err(Fail::Model)?;
         Ok(Status::Ok)
     }
 
     /// fmi2GetInteger (spec 2.1.7).
     pub(crate) fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Res {
+        self.check_get(VarType::Integer, vrs)?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            self.lookup(VarType::Integer, vr)?;
             *slot = self.model.get_integer(vr).map_err(Fail::Model)?;
         }
         Ok(Status::Ok)
@@ -163,8 +165,8 @@ impl<M: CoSimModel> Instance<M> {
 
     /// fmi2GetBoolean (spec 2.1.7).
     pub(crate) fn get_boolean(&mut self, vrs: &[u32], out: &mut [fmi2Boolean]) -> Res {
+        self.check_get(VarType::Boolean, vrs)?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            self.lookup(VarType::Boolean, vr)?;
             let b = self.model.get_boolean(vr).map_err(Fail::Model)?;
             *slot = if b { FMI2_TRUE } else { FMI2_FALSE };
         }
@@ -174,9 +176,7 @@ impl<M: CoSimModel> Instance<M> {
     /// fmi2GetString (spec 2.1.7): the pointers stay valid until the next fmi2GetString,
     /// fmi2Reset or fmi2FreeInstance of this instance.
     pub(crate) fn get_string(&mut self, vrs: &[u32], out: &mut [fmi2String]) -> Res {
-        for &vr in vrs {
-            self.lookup(VarType::String, vr)?;
-        }
+        self.check_get(VarType::String, vrs)?;
         self.strings.clear();
         for &vr in vrs {
             let s = self.model.get_string(vr).map_err(Fail::Model)?;
@@ -188,12 +188,10 @@ impl<M: CoSimModel> Instance<M> {
         Ok(Status::Ok)
     }
 
-    /// Checks every element first, so that a rejected call changes nothing.
-    fn check_set<T: Copy>(&self, t: VarType, vrs: &[u32], values: &[T], check: impl Fn(&crate::variables::VarInfo, T) -> Result<(), String>) -> Result<(), Fail> {
+    /// Checks every element of a set first, so that a rejected call changes nothing.
+    fn check_set<T: Copy>(&self, vrs: &[u32], values: &[T], check: impl Fn(&VariableIndex, u32, T, Phase) -> Result<(), String>) -> Result<(), Fail> {
         for (&vr, &value) in vrs.iter().zip(values) {
-            let info = self.lookup(t, vr)?;
-            VariableIndex::check_settable(info, self.core.phase).map_err(Fail::Usage)?;
-            check(info, value).map_err(Fail::Usage)?;
+            check(&self.vars, vr, value, self.core.phase).map_err(Fail::Usage)?;
         }
         Ok(())
     }
@@ -204,18 +202,16 @@ impl<M: CoSimModel> Instance<M> {
     }
 
     /// fmi2SetReal (spec 2.1.7): finite values within `[min, max]`, per-variable rules of
-    /// [`VariableIndex::check_settable`].
+    /// [`VariableIndex::may_set`].
     pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Res {
-        self.check_set(VarType::Real, vrs, values, VariableIndex::check_real)?;
-        for (&vr, &v) in vrs.iter().zip(values) {
-            self.model.set_real(vr, v).map_err(|e| self.refused(VarType::Real, vr, e))?;
-        }
+        self.check_set(vrs, values, VariableIndex::check_set_real)?;
+        self.model.set_reals(vrs, values).map_err(|r| self.refused(VarType::Real, r.vr, r.reason))?;
         Ok(Status::Ok)
     }
 
     /// fmi2SetInteger (spec 2.1.7).
     pub(crate) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Res {
-        self.check_set(VarType::Integer, vrs, values, VariableIndex::check_integer)?;
+        self.check_set(vrs, values, VariableIndex::check_set_integer)?;
         for (&vr, &v) in vrs.iter().zip(values) {
             self.model.set_integer(vr, v).map_err(|e| self.refused(VarType::Integer, vr, e))?;
         }
@@ -224,7 +220,7 @@ impl<M: CoSimModel> Instance<M> {
 
     /// fmi2SetBoolean (spec 2.1.7): any non-zero value is true.
     pub(crate) fn set_boolean(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> Res {
-        self.check_set(VarType::Boolean, vrs, values, |_, _| Ok(()))?;
+        self.check_set(vrs, values, |index, vr, _, phase| index.check_set(VarType::Boolean, vr, phase))?;
         for (&vr, &v) in vrs.iter().zip(values) {
             self.model.set_boolean(vr, v != FMI2_FALSE).map_err(|e| self.refused(VarType::Boolean, vr, e))?;
         }
@@ -242,7 +238,7 @@ impl<M: CoSimModel> Instance<M> {
             }
             unsafe { CStr::from_ptr(p) }.to_str().map_err(|_| "the string is not UTF-8".to_owned())
         };
-        self.check_set(VarType::String, vrs, values, |_, p| text(p).map(drop))?;
+        self.check_set(vrs, values, |index, vr, p, phase| index.check_set(VarType::String, vr, phase).and_then(|()| text(p).map(drop)))?;
         for (&vr, &p) in vrs.iter().zip(values) {
             let s = text(p).map_err(Fail::Usage)?;
             self.model.set_string(vr, s).map_err(|e| self.refused(VarType::String, vr, e))?;

@@ -21,6 +21,11 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// Every phase, in the order of their codes.
+    const ALL: [Phase; 9] =
+        [Instantiated, InitializationMode, StepComplete, StepInProgress, StepFailed, StepCanceled, Terminated, Error, Fatal];
+
+    #[inline]
     const fn bit(self) -> u16 {
         1 << self as u16
     }
@@ -32,10 +37,7 @@ impl Phase {
 
     /// The inverse of [`Phase::code`].
     pub(crate) fn from_code(code: u8) -> Option<Phase> {
-        use Phase::*;
-        [Instantiated, InitializationMode, StepComplete, StepInProgress, StepFailed, StepCanceled, Terminated, Error, Fatal]
-            .into_iter()
-            .find(|p| p.code() == code)
+        Phase::ALL.into_iter().find(|p| p.code() == code)
     }
 }
 
@@ -55,8 +57,15 @@ impl Mask {
     }
 
     /// Whether `phase` is in the set.
+    #[inline]
     pub fn allows(self, phase: Phase) -> bool {
         self.0 & phase.bit() != 0
+    }
+
+    /// The phases of this set for which `keep` holds.
+    pub fn filter(self, keep: impl Fn(Phase) -> bool) -> Mask {
+        let bits = Phase::ALL.into_iter().filter(|&p| self.allows(p) && keep(p)).fold(0, |bits, p| bits | p.bit());
+        Mask(bits)
     }
 }
 

@@ -1,11 +1,16 @@
-//! Value-reference lookup and the per-variable rules of fmi2Set* (spec 2.2.7 and the
-//! state machine of 4.2.4), from the model's variable table.
+//! Value-reference lookup and the per-variable rules of fmi2Get* and fmi2Set* (spec 2.2.7 and
+//! the state machine of 4.2.4), from the model's variable table.
+//!
+//! The rules are evaluated once per variable when the table is built: what a get or set checks
+//! per value is one [`Slot`] (the phases the variable may be set in, its range), so an accepted
+//! value costs a table load and a few comparisons. A refused one takes the slow path through
+//! [`VarInfo`], which words the reason.
 
 use model_description::{Causality, Initial, ModelDescription, VarType, Variability, VariableKind};
 
-use crate::state::Phase;
+use crate::state::{self, Mask, Phase};
 
-/// What the generic layer needs to know about one variable.
+/// What the generic layer needs to know about one variable, and the messages name.
 #[derive(Debug, Clone)]
 pub struct VarInfo {
     pub name: String,
@@ -16,12 +21,68 @@ pub struct VarInfo {
     pub max: Option<f64>,
 }
 
+/// The checks of one variable, precomputed from its [`VarInfo`].
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    /// Position of the variable's [`VarInfo`].
+    var: usize,
+    /// The phases in which the variable may be set ([`VariableIndex::may_set`]).
+    settable: Mask,
+    /// The accepted values: `[min, max]` of the finite numbers (an unbounded side is the
+    /// largest finite number), so that one range test also refuses NaN and the infinities.
+    min: f64,
+    max: f64,
+}
+
+impl Slot {
+    fn new(var: usize, info: &VarInfo) -> Slot {
+        Slot {
+            var,
+            settable: state::SET.filter(|phase| VariableIndex::may_set(info, phase)),
+            min: info.min.map_or(f64::MIN, |min| min.max(f64::MIN)),
+            max: info.max.map_or(f64::MAX, |max| max.min(f64::MAX)),
+        }
+    }
+
+    /// Whether `value` is a finite number inside the variable's range.
+    #[inline]
+    fn in_range(&self, value: f64) -> bool {
+        self.min <= value && value <= self.max
+    }
+}
+
 /// The table indexed by (type, value reference).
 #[derive(Debug, Clone)]
 pub struct VariableIndex {
-    /// Per type (in the order of [`type_slot`]), value reference -> position in `vars`.
-    by_ref: [RefLookup; 4],
+    /// Per type, in the order of [`type_slot`].
+    by_type: [TypeTable; 4],
     vars: Vec<VarInfo>,
+}
+
+/// The variables of one type: value reference -> position in `slots`.
+#[derive(Debug, Clone)]
+struct TypeTable {
+    refs: RefLookup,
+    slots: Vec<Slot>,
+}
+
+impl TypeTable {
+    /// `vars` are the positions of this type's variables in the [`VariableIndex`].
+    fn new(vars: Vec<(u32, usize)>, infos: &[VarInfo]) -> TypeTable {
+        let slots = vars.iter().map(|&(_, i)| Slot::new(i, &infos[i])).collect();
+        let refs = vars.iter().enumerate().map(|(k, &(vr, _))| (vr, k)).collect();
+        TypeTable { refs: RefLookup::new(refs), slots }
+    }
+
+    #[inline]
+    fn slot(&self, vr: u32) -> Option<&Slot> {
+        self.refs.get(vr).map(|k| &self.slots[k])
+    }
+
+    #[inline]
+    fn contains(&self, vr: u32) -> bool {
+        self.refs.get(vr).is_some()
+    }
 }
 
 /// Value reference -> table position for one type: a direct table when the references are
@@ -49,6 +110,7 @@ impl RefLookup {
         }
     }
 
+    #[inline]
     fn get(&self, vr: u32) -> Option<usize> {
         match self {
             RefLookup::Dense(table) => table.get(vr as usize).and_then(|&i| i.checked_sub(1)).map(|i| i as usize),
@@ -57,6 +119,7 @@ impl RefLookup {
     }
 }
 
+#[inline]
 fn type_slot(t: VarType) -> usize {
     match t {
         VarType::Real => 0,
@@ -96,15 +159,80 @@ impl VariableIndex {
                 max,
             });
         }
-        VariableIndex { by_ref: refs.map(RefLookup::new), vars }
+        let by_type = refs.map(|r| TypeTable::new(r, &vars));
+        VariableIndex { by_type, vars }
+    }
+
+    #[inline]
+    fn slot(&self, t: VarType, vr: u32) -> Option<&Slot> {
+        self.by_type[type_slot(t)].slot(vr)
     }
 
     /// The variable of type `t` with value reference `vr`, or an error naming the reference.
     pub fn get(&self, t: VarType, vr: u32) -> Result<&VarInfo, String> {
-        match self.by_ref[type_slot(t)].get(vr) {
-            Some(i) => Ok(&self.vars[i]),
+        match self.slot(t, vr) {
+            Some(slot) => Ok(&self.vars[slot.var]),
             None => Err(format!("value reference {vr} names no {} variable of this FMU", type_name(t))),
         }
+    }
+
+    /// A get of the variable of type `t` with reference `vr`: it must exist.
+    #[inline]
+    pub fn check_get(&self, t: VarType, vr: u32) -> Result<(), String> {
+        if self.by_type[type_slot(t)].contains(vr) {
+            return Ok(());
+        }
+        self.get(t, vr).map(drop)
+    }
+
+    /// A set of a Boolean or String variable: it must exist and be settable in `phase`.
+    #[inline]
+    pub fn check_set(&self, t: VarType, vr: u32, phase: Phase) -> Result<(), String> {
+        match self.slot(t, vr) {
+            Some(slot) if slot.settable.allows(phase) => Ok(()),
+            _ => self.refuse(t, vr, phase),
+        }
+    }
+
+    /// A set of a Real: as [`VariableIndex::check_set`], and the value finite and in range
+    /// ([`Slot::in_range`] is both).
+    #[inline]
+    pub fn check_set_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
+        match self.slot(VarType::Real, vr) {
+            Some(slot) if slot.settable.allows(phase) && slot.in_range(value) => Ok(()),
+            _ => self.refuse_real(vr, value, phase),
+        }
+    }
+
+    /// A set of an Integer: as [`VariableIndex::check_set`], and the value in range.
+    #[inline]
+    pub fn check_set_integer(&self, vr: u32, value: i32, phase: Phase) -> Result<(), String> {
+        match self.slot(VarType::Integer, vr) {
+            Some(slot) if slot.settable.allows(phase) && slot.in_range(f64::from(value)) => Ok(()),
+            _ => self.refuse_integer(vr, value, phase),
+        }
+    }
+
+    /// Why a set of a Boolean or String variable is refused.
+    #[cold]
+    fn refuse(&self, t: VarType, vr: u32, phase: Phase) -> Result<(), String> {
+        Self::check_settable(self.get(t, vr)?, phase)
+    }
+
+    /// Why a set of a Real is refused.
+    #[cold]
+    fn refuse_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
+        let v = self.get(VarType::Real, vr)?;
+        Self::check_settable(v, phase)?;
+        Self::check_real(v, value)
+    }
+
+    /// Why a set of an Integer is refused.
+    #[cold]
+    fn refuse_integer(&self, vr: u32, value: i32, phase: Phase) -> Result<(), String> {
+        let v = self.get(VarType::Integer, vr)?;
+        Self::check_settable(v, phase)?;
+        Self::check_integer(v, value)
     }
 
     /// Whether `v` may be set in `phase` (spec 4.2.4, the conditions on fmi2SetXXX):
@@ -114,18 +242,20 @@ impl VariableIndex {
     ///
     /// So constants, fixed parameters after initialization, and calculated outputs and
     /// calculated parameters are never settable at those times.
-    pub fn check_settable(v: &VarInfo, phase: Phase) -> Result<(), String> {
+    pub fn may_set(v: &VarInfo, phase: Phase) -> bool {
         let input = v.causality == Causality::Input;
         let non_constant = v.variability != Variability::Constant;
-        let allowed = match phase {
+        match phase {
             Phase::Instantiated => input || (non_constant && matches!(v.initial, Some(Initial::Exact | Initial::Approx))),
             Phase::InitializationMode => input || (non_constant && v.initial == Some(Initial::Exact)),
-            Phase::StepComplete => {
-                input || (v.causality == Causality::Parameter && v.variability == Variability::Tunable)
-            }
+            Phase::StepComplete => input || (v.causality == Causality::Parameter && v.variability == Variability::Tunable),
             _ => false,
-        };
-        if allowed {
+        }
+    }
+
+    /// [`VariableIndex::may_set`], with the reason when not.
+    pub fn check_settable(v: &VarInfo, phase: Phase) -> Result<(), String> {
+        if Self::may_set(v, phase) {
             return Ok(());
         }
         Err(format!(
@@ -210,6 +340,29 @@ mod tests {
         let sparse = super::RefLookup::new(vec![(4_000_000_000, 1), (3, 0), (70_000, 2)]);
         assert!(matches!(sparse, super::RefLookup::Sorted(_)));
         assert_eq!([3, 70_000, 4_000_000_000, 4, u32::MAX].map(|vr| sparse.get(vr)), [Some(0), Some(2), Some(1), None, None]);
+    }
+
+    #[test]
+    fn the_precomputed_checks_accept_exactly_what_the_rules_accept() {
+        use model_description::{ModelDescription, ScalarVariable, VarType};
+        let mut md = ModelDescription::new("m", "m", "{00000000-0000-0000-0000-000000000000}");
+        md.variables.push(ScalarVariable::real("u", 0, C::Input, V::Continuous).start(0.0).range(-1.0, 1.0));
+        md.variables.push(ScalarVariable::real("k", 1, C::Parameter, V::Fixed).start(0.0));
+        md.variables.push(ScalarVariable::real("g", 2, C::Parameter, V::Tunable).start(0.0).range(0.0, f64::MAX));
+        md.variables.push(ScalarVariable::real("y", 3, C::Output, V::Continuous));
+        let index = VariableIndex::new(&md);
+        let values = [-2.0, -1.0, 0.0, 1.0, 2.0, f64::MIN, f64::MAX, f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+        for vr in 0..5 {
+            for phase in [Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete, Phase::Terminated] {
+                for value in values {
+                    let rules = index.get(VarType::Real, vr).and_then(|v| {
+                        VariableIndex::check_settable(v, phase)?;
+                        VariableIndex::check_real(v, value)
+                    });
+                    assert_eq!(index.check_set_real(vr, value, phase), rules, "vr {vr}, {phase:?}, {value}");
+                }
+            }
+        }
     }
 
     #[test]

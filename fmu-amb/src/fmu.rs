@@ -35,7 +35,7 @@ use fmi_slave::bytes::{ByteReader, ByteWriter};
 use fmi_slave::model_description::{
     Causality, DefaultExperiment, DescriptionError, ModelDescription, ScalarVariable, UnitDefinition, Variability,
 };
-use fmi_slave::{CoSimModel, LogSink, StepOutcome};
+use fmi_slave::{CoSimModel, LogSink, Refused, StepOutcome};
 
 use crate::config::*;
 use crate::controller::Controller;
@@ -333,6 +333,23 @@ pub enum ChanReal {
     StuckValue,
     TBias,
     Bias,
+}
+
+impl ChanReal {
+    /// The controller's outputs, computed at its update instants and never set.
+    fn is_output(self) -> bool {
+        matches!(self, ChanReal::IccPlus | ChanReal::IccMinus | ChanReal::IStar | ChanReal::Error)
+    }
+
+    /// The inputs, which the running controller samples.
+    fn is_input(self) -> bool {
+        matches!(self, ChanReal::Ys | ChanReal::IExc)
+    }
+
+    /// The tunable gains, which the running controller holds.
+    fn is_gain(self) -> bool {
+        matches!(self, ChanReal::APr | ChanReal::BDif | ChanReal::CInt | ChanReal::KD | ChanReal::DD)
+    }
 }
 
 /// Per-channel Boolean quantities (fault switches).
@@ -640,8 +657,131 @@ impl AmbFmu {
         Ok(Controller::new(&cfg, self.state.start_time))
     }
 
+    #[inline]
     fn real_var(&self, vr: u32) -> Result<RealVar, String> {
         self.table.reals.get(vr as usize).copied().ok_or_else(|| format!("no Real variable {vr}"))
+    }
+
+    /// Whether a read of `vrs` includes an output.
+    fn reads_output(&self, vrs: &[u32]) -> bool {
+        vrs.iter().any(|&vr| matches!(self.real_var(vr), Ok(RealVar::Chan(_, q)) if q.is_output()))
+    }
+
+    /// Reads `vrs` into `out`, the outputs those of `outputs`.
+    fn read(&self, vrs: &[u32], out: &mut [f64], outputs: Option<&Controller>) -> Result<(), String> {
+        for (&vr, slot) in vrs.iter().zip(out) {
+            *slot = self.value(self.real_var(vr)?, outputs)?;
+        }
+        Ok(())
+    }
+
+    /// [`AmbFmu::read`] before initialization: the outputs are those of the [`AmbFmu::preview`],
+    /// built once for a read of outputs.
+    fn read_before_initialization(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
+        let preview = if self.reads_output(vrs) { Some(self.preview()?) } else { None };
+        self.read(vrs, out, preview.as_ref())
+    }
+
+    /// The value of a Real, the outputs those of `outputs` (the running controller, or before
+    /// initialization the [`AmbFmu::preview`]).
+    #[inline]
+    fn value(&self, v: RealVar, outputs: Option<&Controller>) -> Result<f64, String> {
+        let d = &self.state.draft;
+        Ok(match v {
+            RealVar::T2 => d.t2,
+            RealVar::T0(b) => d.bearings[b].t0,
+            RealVar::Chan(i, q) if q.is_output() => {
+                output_value(outputs.ok_or("the outputs need a controller")?, i, q)
+            }
+            RealVar::Chan(i, q) => match &self.state.controller {
+                Some(ctl) if q.is_gain() => {
+                    let s = &ctl.channel(i).state;
+                    match q {
+                        ChanReal::APr => s.pid.a_pr,
+                        ChanReal::BDif => s.pid.b_dif,
+                        ChanReal::CInt => s.pid.c_int,
+                        ChanReal::KD => s.law.k_d,
+                        _ => s.law.d_d,
+                    }
+                }
+                _ => get_chan_real(d, i, q),
+            },
+        })
+    }
+
+    /// Stores an input in the draft and the running controller.
+    #[inline]
+    fn set_input(&mut self, i: usize, q: ChanReal, value: f64) {
+        let k = (q == ChanReal::IExc) as usize;
+        self.state.draft.inputs[i][k] = value;
+        if let Some(ctl) = self.state.controller.as_mut() {
+            if k == 0 {
+                ctl.set_sensor(i, value)
+            } else {
+                ctl.set_excitation(i, value)
+            }
+        }
+    }
+
+    /// Sets a parameter: a gain into the running controller (or the draft before initialization),
+    /// a fixed parameter into the draft. Rarer than the inputs, so kept off their path.
+    #[cold]
+    fn set_parameter(&mut self, v: RealVar, value: f64) -> Result<(), String> {
+        let initialized = self.state.controller.is_some();
+        let d = &mut self.state.draft;
+        match v {
+            RealVar::T2 | RealVar::T0(_) if initialized => return Err("fixed parameter after initialization".into()),
+            RealVar::T2 => d.t2 = value,
+            RealVar::T0(b) => d.bearings[b].t0 = value,
+            RealVar::Chan(i, q) => match q {
+                _ if q.is_input() => return Err("an input, not a parameter".into()),
+                _ if q.is_output() => return Err("outputs cannot be set".into()),
+                _ if q.is_gain() => {
+                    let (mut pid, mut law) = match &self.state.controller {
+                        Some(ctl) => (ctl.channel(i).state.pid, ctl.channel(i).state.law),
+                        None => (d.channel(i).pid, d.channel(i).force_law),
+                    };
+                    match q {
+                        ChanReal::APr => pid.a_pr = value,
+                        ChanReal::BDif => pid.b_dif = value,
+                        ChanReal::CInt => pid.c_int = value,
+                        ChanReal::KD => law.k_d = value,
+                        _ => law.d_d = value,
+                    }
+                    match self.state.controller.as_mut() {
+                        Some(ctl) => {
+                            ctl.set_pid_gains(i, pid);
+                            ctl.set_force_law_gains(i, law);
+                        }
+                        None => {
+                            let c = d.channel_mut(i);
+                            c.pid = pid;
+                            c.force_law = law;
+                        }
+                    }
+                }
+                _ if initialized => return Err("fixed parameter after initialization".into()),
+                ChanReal::I0 => d.channel_mut(i).i0 = value,
+                ChanReal::Imax => d.channel_mut(i).imax = value,
+                _ => {
+                    let f = &mut d.faults[i];
+                    match q {
+                        ChanReal::TFail => f.t_fail = value,
+                        ChanReal::TChange => f.t_change = value,
+                        ChanReal::FaultAPr => f.pid.a_pr = value,
+                        ChanReal::FaultBDif => f.pid.b_dif = value,
+                        ChanReal::FaultCInt => f.pid.c_int = value,
+                        ChanReal::FaultKD => f.law.k_d = value,
+                        ChanReal::FaultDD => f.law.d_d = value,
+                        ChanReal::TStuck => f.t_stuck = value,
+                        ChanReal::StuckValue => f.stuck_value = value,
+                        ChanReal::TBias => f.t_bias = value,
+                        _ => f.bias = value,
+                    }
+                }
+            },
+        }
+        Ok(())
     }
 }
 
@@ -687,100 +827,29 @@ impl CoSimModel for AmbFmu {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
-        let v = self.real_var(vr)?;
-        let d = &self.state.draft;
-        Ok(match v {
-            RealVar::T2 => d.t2,
-            RealVar::T0(b) => d.bearings[b].t0,
-            RealVar::Chan(i, q) => match (q, &self.state.controller) {
-                (ChanReal::IccPlus | ChanReal::IccMinus | ChanReal::IStar | ChanReal::Error, Some(ctl)) => {
-                    output_value(ctl, i, q)
-                }
-                (ChanReal::IccPlus | ChanReal::IccMinus | ChanReal::IStar | ChanReal::Error, None) => {
-                    output_value(&self.preview()?, i, q)
-                }
-                (ChanReal::APr | ChanReal::BDif | ChanReal::CInt | ChanReal::KD | ChanReal::DD, Some(ctl)) => {
-                    let s = &ctl.channel(i).state;
-                    match q {
-                        ChanReal::APr => s.pid.a_pr,
-                        ChanReal::BDif => s.pid.b_dif,
-                        ChanReal::CInt => s.pid.c_int,
-                        ChanReal::KD => s.law.k_d,
-                        _ => s.law.d_d,
-                    }
-                }
-                _ => get_chan_real(d, i, q),
-            },
-        })
+        let mut value = [0.0];
+        self.get_reals(&[vr], &mut value)?;
+        Ok(value[0])
+    }
+
+    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
+        match &self.state.controller {
+            Some(ctl) => self.read(vrs, out, Some(ctl)),
+            None => self.read_before_initialization(vrs, out),
+        }
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        let v = self.real_var(vr)?;
-        let initialized = self.state.controller.is_some();
-        let d = &mut self.state.draft;
-        match v {
-            RealVar::T2 | RealVar::T0(_) if initialized => return Err("fixed parameter after initialization".into()),
-            RealVar::T2 => d.t2 = value,
-            RealVar::T0(b) => d.bearings[b].t0 = value,
-            RealVar::Chan(i, q) => match q {
-                ChanReal::Ys | ChanReal::IExc => {
-                    let k = (q == ChanReal::IExc) as usize;
-                    d.inputs[i][k] = value;
-                    if let Some(ctl) = self.state.controller.as_mut() {
-                        if k == 0 {
-                            ctl.set_sensor(i, value)
-                        } else {
-                            ctl.set_excitation(i, value)
-                        }
-                    }
-                }
-                ChanReal::IccPlus | ChanReal::IccMinus | ChanReal::IStar | ChanReal::Error => {
-                    return Err("outputs cannot be set".into())
-                }
-                ChanReal::APr | ChanReal::BDif | ChanReal::CInt | ChanReal::KD | ChanReal::DD => {
-                    let (mut pid, mut law) = match &self.state.controller {
-                        Some(ctl) => (ctl.channel(i).state.pid, ctl.channel(i).state.law),
-                        None => (d.channel(i).pid, d.channel(i).force_law),
-                    };
-                    match q {
-                        ChanReal::APr => pid.a_pr = value,
-                        ChanReal::BDif => pid.b_dif = value,
-                        ChanReal::CInt => pid.c_int = value,
-                        ChanReal::KD => law.k_d = value,
-                        _ => law.d_d = value,
-                    }
-                    match self.state.controller.as_mut() {
-                        Some(ctl) => {
-                            ctl.set_pid_gains(i, pid);
-                            ctl.set_force_law_gains(i, law);
-                        }
-                        None => {
-                            let c = d.channel_mut(i);
-                            c.pid = pid;
-                            c.force_law = law;
-                        }
-                    }
-                }
-                _ if initialized => return Err("fixed parameter after initialization".into()),
-                ChanReal::I0 => d.channel_mut(i).i0 = value,
-                ChanReal::Imax => d.channel_mut(i).imax = value,
-                _ => {
-                    let f = &mut d.faults[i];
-                    match q {
-                        ChanReal::TFail => f.t_fail = value,
-                        ChanReal::TChange => f.t_change = value,
-                        ChanReal::FaultAPr => f.pid.a_pr = value,
-                        ChanReal::FaultBDif => f.pid.b_dif = value,
-                        ChanReal::FaultCInt => f.pid.c_int = value,
-                        ChanReal::FaultKD => f.law.k_d = value,
-                        ChanReal::FaultDD => f.law.d_d = value,
-                        ChanReal::TStuck => f.t_stuck = value,
-                        ChanReal::StuckValue => f.stuck_value = value,
-                        ChanReal::TBias => f.t_bias = value,
-                        _ => f.bias = value,
-                    }
-                }
-            },
+        self.set_reals(&[vr], &[value]).map_err(|refused| refused.reason)
+    }
+
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Refused> {
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let refused = |reason| Refused { vr, reason };
+            match self.real_var(vr).map_err(refused)? {
+                RealVar::Chan(i, q) if q.is_input() => self.set_input(i, q, value),
+                v => self.set_parameter(v, value).map_err(refused)?,
+            }
         }
         Ok(())
     }

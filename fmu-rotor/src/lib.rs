@@ -17,7 +17,7 @@ use std::path::Path;
 
 use fmi_slave::bytes::{ByteReader, ByteWriter};
 use fmi_slave::model_description::ModelDescription;
-use fmi_slave::{CoSimModel, LogSink, Status, StepOutcome};
+use fmi_slave::{CoSimModel, LogSink, Refused, Status, StepOutcome};
 use machine::{ConnectionKind, Machine};
 use plant::integrator::{advance, evaluate, SpeedRamp, Work};
 use plant::{BearingLaw, Inputs, Plant, Settings, Tunables};
@@ -201,8 +201,41 @@ impl RotorFmu {
         })
     }
 
+    #[inline]
     fn var(&self, vr: u32) -> Result<Var, String> {
         self.vars.get(vr as usize).copied().ok_or_else(|| format!("no variable with value reference {vr}"))
+    }
+
+    /// Before initialization the outputs are those of the initial state the parameters give: it is
+    /// prepared once for a read of outputs.
+    fn prepare_outputs(&mut self, vrs: &[u32]) -> Result<(), String> {
+        let reads_output = vrs.iter().any(|&vr| self.var(vr).is_ok_and(|var| self.output(var).is_some()));
+        if reads_output {
+            self.prepare_initial_state()?;
+        }
+        Ok(())
+    }
+
+    /// The value of a Real: an output, input or parameter.
+    #[inline]
+    fn real(&self, var: Var) -> Option<f64> {
+        self.output(var).or_else(|| self.state.get_parameter(var, &self.plant))
+    }
+
+    /// Sets a parameter, with what a change during the run entails (the inputs are stored by
+    /// [`RotorState::input_mut`]).
+    fn set_parameter(&mut self, var: Var, value: f64) -> Result<(), String> {
+        let initialized = self.initialized();
+        self.state.set_parameter(var, value, initialized, &self.plant)?;
+        if initialized && matches!(var, Var::AxisFailTime(_)) {
+            self.reschedule_axis_failures();
+        }
+        if initialized {
+            if let Var::JointRotational(j) | Var::JointTranslational(j) = var {
+                self.pending_warning = self.basis_warning(j);
+            }
+        }
+        Ok(())
     }
 
     fn initialized(&self) -> bool {
@@ -228,20 +261,31 @@ impl RotorFmu {
         self.state.work.prepare(&self.plant);
     }
 
+    /// The value of an output, if `var` is one: most are read from the state; the displacements
+    /// and the energy are computed from the modal coordinates ([`RotorFmu::modal_output`]).
+    #[inline]
     fn output(&self, var: Var) -> Option<f64> {
-        let (p, s, w) = (&self.plant, &self.state.plant, &self.state.work);
+        let (s, w) = (&self.state.plant, &self.state.work);
         Some(match var {
             Var::Sensor(c) => self.state.sensor_output(c),
-            Var::Displacement(c) => p.displacement(&p.radial[c / 2].row, s)[c % 2],
             Var::AxisForce(c) => w.radial_force[c],
             Var::MagnetCurrent(m) => w.current[m],
             Var::MagnetVoltage(m) => w.voltage[m],
             Var::AxialPosition(j) => s.axial[j][0],
             Var::AxialForce(j) => w.axial_force[j],
-            Var::RetainerDisplacement(r, k) => p.displacement(&p.retainers[r].0, s)[k],
             Var::ContactForce(r) => w.contact[r].normal,
             Var::Speed => s.speed,
             Var::Angle => s.angle,
+            _ => return self.modal_output(var),
+        })
+    }
+
+    /// The value of an output computed from the modal coordinates, if `var` is one.
+    fn modal_output(&self, var: Var) -> Option<f64> {
+        let (p, s) = (&self.plant, &self.state.plant);
+        Some(match var {
+            Var::Displacement(c) => p.displacement(&p.radial[c / 2].row, s)[c % 2],
+            Var::RetainerDisplacement(r, k) => p.displacement(&p.retainers[r].0, s)[k],
             Var::ModalEnergy => p.modal_energy(s),
             _ => return None,
         })
@@ -322,26 +366,33 @@ impl CoSimModel for RotorFmu {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
-        let var = self.var(vr)?;
-        if !self.initialized() && self.output(var).is_some() {
-            self.prepare_initial_state()?;
+        let mut value = [0.0];
+        self.get_reals(&[vr], &mut value)?;
+        Ok(value[0])
+    }
+
+    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
+        if !self.initialized() {
+            self.prepare_outputs(vrs)?;
         }
-        if let Some(v) = self.output(var) {
-            return Ok(v);
+        for (&vr, slot) in vrs.iter().zip(out) {
+            let var = self.var(vr)?;
+            *slot = self.real(var).ok_or_else(|| format!("value reference {vr} is not a Real"))?;
         }
-        self.state.get_parameter(var, &self.plant).ok_or_else(|| format!("value reference {vr} is not a Real"))
+        Ok(())
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        let var = self.var(vr)?;
-        let initialized = self.initialized();
-        self.state.set_parameter(var, value, initialized, &self.plant)?;
-        if initialized && matches!(var, Var::AxisFailTime(_)) {
-            self.reschedule_axis_failures();
-        }
-        if initialized {
-            if let Var::JointRotational(j) | Var::JointTranslational(j) = var {
-                self.pending_warning = self.basis_warning(j);
+        self.set_reals(&[vr], &[value]).map_err(|refused| refused.reason)
+    }
+
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Refused> {
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let refused = |reason| Refused { vr, reason };
+            let var = self.var(vr).map_err(refused)?;
+            match self.state.input_mut(var) {
+                Some(input) => *input = value,
+                None => self.set_parameter(var, value).map_err(refused)?,
             }
         }
         Ok(())

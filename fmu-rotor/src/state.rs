@@ -118,6 +118,7 @@ impl RotorState {
     }
 
     /// The sensor output of channel c with the sensor faults: stuck at its value, plus the bias.
+    #[inline]
     pub fn sensor_output(&self, c: usize) -> f64 {
         self.plant.stuck[c].unwrap_or(self.plant.sensor[c]) + self.tunables.sensor_bias[c]
     }
@@ -151,15 +152,29 @@ impl RotorState {
         self.tunables.joint_change.get(j).copied().unwrap_or((0.0, 0.0))
     }
 
+    /// Where an input's value is kept (an input takes any value the generic layer's checks pass,
+    /// at any time, with no side effect).
+    #[inline]
+    pub fn input_mut(&mut self, var: Var) -> Option<&mut f64> {
+        let i = &mut self.inputs;
+        Some(match var {
+            Var::CurrentCommand(m) => &mut i.current_command[m],
+            Var::DriveTorque => &mut i.drive_torque,
+            Var::SpeedCommand => &mut i.speed_command,
+            Var::BaseAcceleration(k) => &mut i.base_acceleration[k],
+            Var::LoadForce(l, k) => &mut i.load_force[l][k],
+            _ => return None,
+        })
+    }
+
     /// Sets an input or parameter (the generic layer has checked causality, variability and range).
     pub fn set_parameter(&mut self, var: Var, value: f64, initialized: bool, p: &Plant) -> Result<(), String> {
         let fixed_after_init = || Err::<(), String>("a fixed parameter cannot change after initialization".into());
+        if let Some(input) = self.input_mut(var) {
+            *input = value;
+            return Ok(());
+        }
         match var {
-            Var::CurrentCommand(m) => self.inputs.current_command[m] = value,
-            Var::DriveTorque => self.inputs.drive_torque = value,
-            Var::SpeedCommand => self.inputs.speed_command = value,
-            Var::BaseAcceleration(k) => self.inputs.base_acceleration[k] = value,
-            Var::LoadForce(l, k) => self.inputs.load_force[l][k] = value,
             Var::ImbalanceScale => self.tunables.imbalance_scale = value,
             Var::LinearDamping(i) => self.tunables.linear_damping[i] = value,
             Var::SensorBias(k) => self.tunables.sensor_bias[k] = value,
