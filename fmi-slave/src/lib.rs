@@ -24,7 +24,7 @@ pub mod variables;
 
 pub use instance::{communication_point_tolerance, Instance};
 pub use logging::LogSink;
-pub use model::{get_each, set_each, CoSimModel, Refused, StepOutcome};
+pub use model::{CoSimModel, Refused, StepOutcome};
 pub use model_description;
 pub use model_description::guid;
 pub use types::Status;

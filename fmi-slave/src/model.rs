@@ -33,22 +33,6 @@ pub struct Refused {
     pub reason: String,
 }
 
-/// [`CoSimModel::get_reals`] as one [`CoSimModel::get_real`] per value.
-pub fn get_each<M: CoSimModel>(model: &mut M, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
-    for (&vr, slot) in vrs.iter().zip(out) {
-        *slot = model.get_real(vr)?;
-    }
-    Ok(())
-}
-
-/// [`CoSimModel::set_reals`] as one [`CoSimModel::set_real`] per value.
-pub fn set_each<M: CoSimModel>(model: &mut M, vrs: &[u32], values: &[f64]) -> Result<(), Refused> {
-    for (&vr, &value) in vrs.iter().zip(values) {
-        model.set_real(vr, value).map_err(|reason| Refused { vr, reason })?;
-    }
-    Ok(())
-}
-
 /// A Co-Simulation model behind the generic fmi2 C ABI of this crate.
 ///
 /// The generic layer checks call order, pointers, value references and the per-variable
@@ -100,16 +84,22 @@ pub trait CoSimModel: Sized {
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
 
     /// Values of Real variables (fmi2GetReal): `out[k]` of `vrs[k]`, every reference a Real of
-    /// the table. By default one [`CoSimModel::get_real`] each ([`get_each`]); a model overrides it
+    /// the table. By default one [`CoSimModel::get_real`] each; a model overrides it
     /// to do once per call what every value would repeat.
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
-        get_each(self, vrs, out)
+        for (&vr, slot) in vrs.iter().zip(out) {
+            *slot = self.get_real(vr)?;
+        }
+        Ok(())
     }
 
     /// Sets Real variables (fmi2SetReal): `values[k]` to `vrs[k]`, every pair accepted by the
-    /// generic layer's checks. By default one [`CoSimModel::set_real`] each ([`set_each`]).
+    /// generic layer's checks. By default one [`CoSimModel::set_real`] each.
     fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Refused> {
-        set_each(self, vrs, values)
+        for (&vr, &value) in vrs.iter().zip(values) {
+            self.set_real(vr, value).map_err(|reason| Refused { vr, reason })?;
+        }
+        Ok(())
     }
 
     /// Value of an Integer variable.

@@ -201,7 +201,6 @@ impl RotorFmu {
         })
     }
 
-    #[inline]
     fn var(&self, vr: u32) -> Result<Var, String> {
         self.vars.get(vr as usize).copied().ok_or_else(|| format!("no variable with value reference {vr}"))
     }
@@ -217,13 +216,13 @@ impl RotorFmu {
     }
 
     /// The value of a Real: an output, input or parameter.
-    #[inline]
     fn real(&self, var: Var) -> Option<f64> {
         self.output(var).or_else(|| self.state.get_parameter(var, &self.plant))
     }
 
     /// Sets a parameter, with what a change during the run entails (the inputs are stored by
-    /// [`RotorState::input_mut`]).
+    /// [`RotorState::input_mut`]). Rarer than the inputs, so kept off their path.
+    #[cold]
     fn set_parameter(&mut self, var: Var, value: f64) -> Result<(), String> {
         let initialized = self.initialized();
         self.state.set_parameter(var, value, initialized, &self.plant)?;
@@ -263,7 +262,6 @@ impl RotorFmu {
 
     /// The value of an output, if `var` is one: most are read from the state; the displacements
     /// and the energy are computed from the modal coordinates ([`RotorFmu::modal_output`]).
-    #[inline]
     fn output(&self, var: Var) -> Option<f64> {
         let (s, w) = (&self.state.plant, &self.state.work);
         Some(match var {
@@ -376,8 +374,10 @@ impl CoSimModel for RotorFmu {
             self.prepare_outputs(vrs)?;
         }
         for (&vr, slot) in vrs.iter().zip(out) {
-            let var = self.var(vr)?;
-            *slot = self.real(var).ok_or_else(|| format!("value reference {vr} is not a Real"))?;
+            match self.vars.get(vr as usize).and_then(|&var| self.real(var)) {
+                Some(value) => *slot = value,
+                None => return Err(format!("value reference {vr} is not a Real")),
+            }
         }
         Ok(())
     }
