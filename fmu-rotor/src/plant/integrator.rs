@@ -297,8 +297,22 @@ fn contact_refinement(p: &Plant, s: &State, h: f64, w: &mut Work) -> usize {
     parts.clamp(1, 1000)
 }
 
+/// Whether every value is finite: x - x is 0 for a finite x and NaN for NaN and +/-inf, so the sum
+/// of the differences (in four lanes) is 0 exactly when all are finite.
+fn all_finite(values: &[f64]) -> bool {
+    let mut lanes = [0.0; 4];
+    let blocks = values.chunks_exact(4);
+    let tail = blocks.remainder().iter().map(|x| x - x).sum::<f64>();
+    for block in blocks {
+        for l in 0..4 {
+            lanes[l] += block[l] - block[l];
+        }
+    }
+    lanes.iter().sum::<f64>() + tail == 0.0
+}
+
 fn check_state(p: &Plant, s: &State, w: &Work) -> Result<(), StepFailure> {
-    let finite = s.a.iter().chain(&s.b).chain(&s.va).chain(&s.vb).chain(&s.flux).all(|v| v.is_finite()) && s.speed.is_finite();
+    let finite = [&s.a, &s.b, &s.va, &s.vb, &s.flux].iter().all(|v| all_finite(v)) && s.speed.is_finite();
     if !finite {
         return Err(StepFailure { time: s.time, message: "the rotor state is no longer finite (a diverging simulation)".into() });
     }
@@ -389,11 +403,12 @@ fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
         w.gyro_angle = angle;
     }
     p.gyroscopic_vectors.transpose_mul2(&s.va, &s.vb, &mut w.xa, &mut w.xb);
-    for j in 0..p.modes {
-        let (sin, cos) = (w.gyro_sin[j], w.gyro_cos[j]);
-        let (x, y) = (w.xa[j], w.xb[j]);
-        w.xa[j] = x * cos - y * sin;
-        w.xb[j] = x * sin + y * cos;
+    let n = p.modes;
+    let (xa, xb, sin, cos) = (&mut w.xa[..n], &mut w.xb[..n], &w.gyro_sin[..n], &w.gyro_cos[..n]);
+    for j in 0..n {
+        let (x, y) = (xa[j], xb[j]);
+        xa[j] = x * cos[j] - y * sin[j];
+        xb[j] = x * sin[j] + y * cos[j];
     }
     p.gyroscopic_vectors_t.transpose_mul2(&w.xa, &w.xb, &mut s.va, &mut s.vb);
 }
@@ -449,9 +464,8 @@ fn drift(p: &Plant, s: &mut State, ramp: Option<SpeedRamp>, t0: f64, h: f64, w: 
     let [flow_a, flow_b] = &p.flows[epoch];
     let [cache_a, cache_b] = &mut w.flow_cache[epoch];
     let inverse_mass = 1.0 / p.modal_mass;
-    for k in 0..p.modes {
-        w.start_a[k] = w.ga[k] * inverse_mass;
-        w.start_b[k] = w.gb[k] * inverse_mass;
+    for (start, g) in w.start_a.iter_mut().zip(&w.ga).chain(w.start_b.iter_mut().zip(&w.gb)) {
+        *start = g * inverse_mass;
     }
     w.start_spin = w.spin_acceleration;
     for (j, a) in p.axial.iter().enumerate() {
@@ -490,8 +504,16 @@ fn complete_velocities(p: &Plant, s: &mut State, ramp: Option<SpeedRamp>, t0: f6
     let [cache_a, cache_b] = &w.flow_cache[epoch];
     let inverse_mass = 1.0 / p.modal_mass;
     let predict = completion == Completion::Predict;
-    for k in 0..p.modes {
-        (w.ga[k], w.gb[k]) = if predict { (w.start_a[k], w.start_b[k]) } else { (w.ga[k] * inverse_mass - w.start_a[k], w.gb[k] * inverse_mass - w.start_b[k]) };
+    let n = p.modes;
+    let (ga, gb, start_a, start_b) = (&mut w.ga[..n], &mut w.gb[..n], &w.start_a[..n], &w.start_b[..n]);
+    if predict {
+        ga.copy_from_slice(start_a);
+        gb.copy_from_slice(start_b);
+    } else {
+        for k in 0..n {
+            ga[k] = ga[k] * inverse_mass - start_a[k];
+            gb[k] = gb[k] * inverse_mass - start_b[k];
+        }
     }
     flow_a.finish(&mut s.va, &w.ga, cache_a, &mut w.xc);
     flow_b.finish(&mut s.vb, &w.gb, cache_b, &mut w.xc);
@@ -663,19 +685,39 @@ fn rotor_forces(p: &Plant, s: &State, inp: &Inputs, tun: &Tunables, w: &mut Work
     }
     let centrifugal = tun.imbalance_scale * omega * omega;
     let tangential = tun.imbalance_scale * w.spin_acceleration;
-    let [s1, s2] = &p.imbalance;
-    let [base_y, base_z] = inp.base_acceleration;
-    for k in 0..p.modes {
-        let along = s1[k] * cos - s2[k] * sin;
-        let across = s1[k] * sin + s2[k] * cos;
-        w.ga[k] += centrifugal * along + tangential * across + p.lateral_weight[k] - base_y * p.participation[k];
-        w.gb[k] += centrifugal * across - tangential * along - base_z * p.participation[k];
-    }
+    let imbalance = Imbalance { centrifugal, tangential, sin, cos };
+    add_imbalance_weight_and_base(p, imbalance, inp.base_acceleration, &mut w.ga, &mut w.gb);
     for (row, force) in p.load_rows.iter().zip(&inp.load_force) {
         for k in 0..p.modes {
             w.ga[k] += row[k] * force[0];
             w.gb[k] += row[k] * force[1];
         }
+    }
+}
+
+/// The imbalance's loads at one instant: omega^2 and omega' (times the imbalance scale) and the
+/// rotation angle's sine and cosine.
+#[derive(Clone, Copy, Debug)]
+struct Imbalance {
+    centrifugal: f64,
+    tangential: f64,
+    sin: f64,
+    cos: f64,
+}
+
+/// The imbalance (4) omega^2 (S1 cos phi - S2 sin phi) with the angular acceleration's term, the
+/// lateral weight and the base acceleration's inertia loads, in vector lanes (compiled also for
+/// AVX2, chosen at run time, with the same arithmetic).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn add_imbalance_weight_and_base(p: &Plant, i: Imbalance, [base_y, base_z]: [f64; 2], ga: &mut [f64], gb: &mut [f64]) {
+    let n = p.modes;
+    let ([s1, s2], weight, participation) = (&p.imbalance, &p.lateral_weight[..n], &p.participation[..n]);
+    let (s1, s2, ga, gb) = (&s1[..n], &s2[..n], &mut ga[..n], &mut gb[..n]);
+    for k in 0..n {
+        let along = s1[k] * i.cos - s2[k] * i.sin;
+        let across = s1[k] * i.sin + s2[k] * i.cos;
+        ga[k] += i.centrifugal * along + i.tangential * across + weight[k] - base_y * participation[k];
+        gb[k] += i.centrifugal * across - i.tangential * along - base_z * participation[k];
     }
 }
 
