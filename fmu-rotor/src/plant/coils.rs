@@ -58,12 +58,12 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
 /// rotor held the coils do not interact: the magnets of all the bearings whose amplifiers share a
 /// clock run together through its ticks, as the lanes of one [`ClockedBank`].
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, hold: Hold, w: &mut Work) {
-    for i in 0..w.continuous.len() {
+    if let Some(mut bank) = w.continuous.take() {
         let relaxation = w.relaxation.of(p.settings.amplifier_bandwidth, duration);
-        for m in p.bearing_magnets(w.continuous[i]) {
-            w.coil[m] = HeldCoil::new(p.magnet(m).0, held(w, hold, m));
-            advance_continuous(p, s, inp, m, duration, &relaxation, w);
-        }
+        bank.load(s, inp, held_displacements(w, hold));
+        relax(&mut bank, p.settings.amplifier_bandwidth, duration, &relaxation);
+        bank.store(s, w);
+        w.continuous = Some(bank);
     }
     let mut banks = std::mem::take(&mut w.banks);
     for bank in &mut banks {
@@ -77,11 +77,16 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, h
     w.banks = banks;
 }
 
-/// The bearings whose coils follow the averaged amplifier (or an ideal current source): every
-/// bearing with magnets that is not in a [`ClockedBank`].
-pub fn continuous_bearings(p: &Plant) -> Vec<usize> {
+/// The bank of the coils that follow the averaged amplifier (or an ideal current source): those of
+/// every bearing with magnets that is not in a [`ClockedBank`]; None when there is none.
+pub fn continuous_bank(p: &Plant) -> Option<ContinuousBank> {
     let switching = !p.settings.averaged_amplifier;
-    (0..p.clocks.len()).filter(|&b| !is_linear(p, b) && !(switching && clock_of(p, b).is_some())).collect()
+    let mut bank = ContinuousBank::default();
+    for b in (0..p.clocks.len()).filter(|&b| !is_linear(p, b) && !(switching && clock_of(p, b).is_some())) {
+        bank.add_bearing(p, b);
+    }
+    bank.pad();
+    (!bank.magnet.is_empty()).then_some(bank)
 }
 
 fn is_linear(p: &Plant, bearing: usize) -> bool {
@@ -129,38 +134,6 @@ fn held_displacements(w: &Work, hold: Hold) -> &[f64] {
     }
 }
 
-/// A coil with the rotor held at one position over a half step: its inductance and the factors
-/// of its flux update and force.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct HeldCoil {
-    inductance: f64,
-    /// R / L (1/s).
-    rate: f64,
-    /// F = k Psi^2: with I = Psi / L, F = C (Psi / (L (S0 - y)))^2.
-    force_coefficient: f64,
-}
-
-impl HeldCoil {
-    fn new(magnet: &super::magnet::Magnet, y: f64) -> HeldCoil {
-        let inductance = magnet.inductance(y);
-        let inverse_inductance = 1.0 / inductance;
-        HeldCoil {
-            inductance,
-            rate: magnet.resistance * inverse_inductance,
-            force_coefficient: magnet.force(inverse_inductance, y),
-        }
-    }
-
-    fn force(&self, flux: f64) -> f64 {
-        self.force_coefficient * flux * flux
-    }
-
-    /// The exact flux update over dt under a held voltage.
-    fn update(&self, dt: f64) -> FluxUpdate {
-        FluxUpdate::of(self.rate, dt)
-    }
-}
-
 /// Psi(t + dt) = d Psi(t) + g U for dPsi/dt = U - (R / L) Psi with U held: d = exp(-R dt / L),
 /// g = (1 - d) L / R.
 #[derive(Clone, Copy, Debug, Default)]
@@ -174,19 +147,6 @@ impl FluxUpdate {
     fn of(rate: f64, dt: f64) -> FluxUpdate {
         let decay = decay(rate * dt);
         FluxUpdate { decay, gain: (1.0 - decay) / rate }
-    }
-
-    /// The flux after the update under the voltage u; the current cannot reverse.
-    fn apply(&self, flux: f64, u: f64) -> f64 {
-        (flux * self.decay + u * self.gain).max(0.0)
-    }
-}
-
-/// The displacement towards magnet m that the coils see.
-fn held(w: &Work, hold: Hold, m: usize) -> f64 {
-    match hold {
-        Hold::Start => w.magnet_start[m],
-        Hold::End => w.magnet_end[m],
     }
 }
 
@@ -489,27 +449,123 @@ impl Relaxation {
     }
 }
 
-/// Magnet m over dt with the averaged amplifier (or an ideal current source without one): the
-/// unsaturated current loop relaxes the flux to L I_cc at the loop's bandwidth (mean force exact,
-/// [`Relaxation`]); a saturated one applies +/-Umax (the flux then changes at the coil's slow
-/// R / L: mean force trapezoidal).
-fn advance_continuous(p: &Plant, s: &mut State, inp: &Inputs, m: usize, dt: f64, relaxation: &Relaxation, w: &mut Work) {
-    let c = w.coil[m];
-    let amp = p.magnet(m).1;
-    let command = inp.current_command[m];
-    let before = s.flux[m];
-    let u = amplifier_voltage(p, s, inp, m, c.inductance);
-    let limit = amp.map_or(f64::INFINITY, |a| a.u_max);
-    w.voltage[m] = u;
-    if u.abs() < limit {
-        let target = c.inductance * command.max(0.0);
+/// The coils of the averaged amplifier (ideal current tracking with bandwidth w_bw and a voltage
+/// limit; an ideal current source without an amplifier) as lanes of equal-length arrays, like a
+/// [`ClockedBank`]: over a half step with the rotor held, an unsaturated current loop relaxes the
+/// flux to L I_cc at the loop's bandwidth (mean force exact, [`Relaxation`]); a saturated one
+/// applies +/-Umax (the flux then changes at the coil's slow R / L: mean force trapezoidal).
+#[derive(Clone, Debug, Default)]
+pub struct ContinuousBank {
+    magnet: Vec<usize>,
+    // Constants of each lane's magnet and amplifier (no amplifier: an infinite limit).
+    s: Vec<f64>,
+    s0: Vec<f64>,
+    l0_s: Vec<f64>,
+    inverse_l0_s: Vec<f64>,
+    resistance: Vec<f64>,
+    force_constant: Vec<f64>,
+    u_max: Vec<f64>,
+    // Per half step.
+    flux: Vec<f64>,
+    command: Vec<f64>,
+    held: Vec<f64>,
+    rate: Vec<f64>,
+    decay: Vec<f64>,
+    gain: Vec<f64>,
+    voltage: Vec<f64>,
+    mean_force: Vec<f64>,
+}
+
+impl ContinuousBank {
+    fn add_bearing(&mut self, p: &Plant, b: usize) {
+        for m in p.bearing_magnets(b) {
+            let (magnet, amp, _) = p.magnet(m);
+            self.magnet.push(m);
+            self.s.push(magnet.s);
+            self.s0.push(magnet.s0);
+            self.l0_s.push(magnet.l0 * magnet.s);
+            self.inverse_l0_s.push(1.0 / (magnet.l0 * magnet.s));
+            self.resistance.push(magnet.resistance);
+            self.force_constant.push(magnet.force_constant());
+            self.u_max.push(amp.map_or(f64::INFINITY, |a| a.u_max));
+        }
+    }
+
+    /// Whole vector registers, with empty lanes (no flux, no command, no force).
+    fn pad(&mut self) {
+        let lanes = self.magnet.len().next_multiple_of(REGISTER);
+        for (v, empty) in [(&mut self.s, 1.0), (&mut self.s0, 1.0), (&mut self.l0_s, 1.0), (&mut self.inverse_l0_s, 1.0), (&mut self.resistance, 1.0), (&mut self.force_constant, 0.0), (&mut self.u_max, f64::INFINITY)] {
+            v.resize(lanes, empty);
+        }
+        for v in [&mut self.flux, &mut self.command, &mut self.held, &mut self.rate, &mut self.decay, &mut self.gain, &mut self.voltage, &mut self.mean_force] {
+            v.resize(lanes, 0.0);
+        }
+    }
+
+    /// The lanes' flux and command now, the rotor displaced by `y` towards each magnet.
+    fn load(&mut self, s: &State, inp: &Inputs, y: &[f64]) {
+        for (k, &m) in self.magnet.iter().enumerate() {
+            self.flux[k] = s.flux[m];
+            self.command[k] = inp.current_command[m];
+            self.held[k] = y[m];
+        }
+    }
+
+    /// Back into the state: flux; each magnet's voltage and mean force.
+    fn store(&self, s: &mut State, w: &mut Work) {
+        for (k, &m) in self.magnet.iter().enumerate() {
+            s.flux[m] = self.flux[k];
+            w.voltage[m] = self.voltage[k];
+            w.mean_magnet_force[m] = self.mean_force[k];
+        }
+    }
+}
+
+
+/// The continuous bank's flux, voltage and mean force over dt (the gaps and forces as in
+/// [`ClockedBank::load`]; the voltage R I + L w_bw (I_cc - I) within +/-Umax), in vector lanes
+/// without branches (compiled also for AVX2, chosen at run time, with the same arithmetic).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn relax(bank: &mut ContinuousBank, bandwidth: f64, dt: f64, r: &Relaxation) {
+    let n = bank.flux.len();
+    let ContinuousBank { s, s0, l0_s, inverse_l0_s, resistance, force_constant, u_max, flux, command, held, rate, decay, gain, voltage, mean_force, .. } = bank;
+    let (s, s0, l0_s, inverse_l0_s, resistance, force_constant, u_max) = (&s[..n], &s0[..n], &l0_s[..n], &inverse_l0_s[..n], &resistance[..n], &force_constant[..n], &u_max[..n]);
+    let (flux, command, held, rate, voltage, mean_force) = (&mut flux[..n], &command[..n], &held[..n], &mut rate[..n], &mut voltage[..n], &mut mean_force[..n]);
+    let gap_of = |k: usize| {
+        let gap = s[k] - held[k];
+        let least = super::magnet::MIN_GAP_FRACTION * s[k];
+        if gap > least { gap } else { least }
+    };
+    for k in 0..n {
+        rate[k] = resistance[k] * gap_of(k) * inverse_l0_s[k];
+    }
+    flux_updates(rate, dt, decay, gain);
+    let (decay, gain) = (&decay[..n], &gain[..n]);
+    for k in 0..n {
+        let gap = gap_of(k);
+        let gap0 = s0[k] - held[k];
+        let least0 = super::magnet::MIN_GAP_FRACTION * s0[k];
+        let gap0 = if gap0 > least0 { gap0 } else { least0 };
+        let (inductance, inverse_inductance) = (l0_s[k] / gap, gap * inverse_l0_s[k]);
+        let force_coefficient = force_constant[k] * (inverse_inductance * inverse_inductance) / (gap0 * gap0);
+        let before = flux[k];
+        let current = before * inverse_inductance;
+        let wanted = resistance[k] * current + inductance * bandwidth * (command[k] - current);
+        let limit = u_max[k];
+        let u = if wanted > limit { limit } else if wanted < -limit { -limit } else { wanted };
+        // Unsaturated: relaxation to the target flux.
+        let target = inductance * if command[k] > 0.0 { command[k] } else { 0.0 };
         let d = before - target;
-        s.flux[m] = target + d * relaxation.decay;
-        let mean_square = target * target + 2.0 * target * d * relaxation.m1 + d * d * relaxation.m2;
-        w.mean_magnet_force[m] = c.force_coefficient * mean_square;
-    } else {
-        s.flux[m] = c.update(dt).apply(before, u);
-        w.mean_magnet_force[m] = 0.5 * (c.force(before) + c.force(s.flux[m]));
+        let relaxed = target + d * r.decay;
+        let relaxed_force = force_coefficient * (target * target + 2.0 * target * d * r.m1 + d * d * r.m2);
+        // Saturated: the held voltage +/-Umax.
+        let driven = before * decay[k] + u * gain[k];
+        let driven = if driven > 0.0 { driven } else { 0.0 };
+        let driven_force = 0.5 * force_coefficient * (before * before + driven * driven);
+        let saturated = u.abs() >= limit;
+        flux[k] = if saturated { driven } else { relaxed };
+        mean_force[k] = if saturated { driven_force } else { relaxed_force };
+        voltage[k] = u;
     }
 }
 

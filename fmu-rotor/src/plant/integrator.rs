@@ -39,12 +39,10 @@ pub struct Work {
     xc: Vec<f64>,
     /// Each magnet's mean force over the last coil half step (N), pulling towards the magnet.
     pub(super) mean_magnet_force: Vec<f64>,
-    /// Each coil with the rotor held for the current half step.
-    pub(super) coil: Vec<super::coils::HeldCoil>,
     /// The clocked coils, a bank of lanes per amplifier clock, and the bearings whose coils run
     /// continuously (averaged amplifier).
     pub(super) banks: Vec<super::coils::ClockedBank>,
-    pub(super) continuous: Vec<usize>,
+    pub(super) continuous: Option<super::coils::ContinuousBank>,
     /// The averaged current loop's factors for the last half-step length.
     pub(super) relaxation: super::coils::RelaxationCache,
     /// The accelerations at the step's start: modal (both planes), spin, axial.
@@ -115,9 +113,8 @@ impl Work {
             start_a: vec![0.0; modes],
             start_b: vec![0.0; modes],
             mean_magnet_force: vec![0.0; magnets],
-            coil: vec![Default::default(); magnets],
             banks: Vec::new(),
-            continuous: Vec::new(),
+            continuous: None,
             relaxation: Default::default(),
             start_spin: 0.0,
             start_axial: vec![0.0; axial_force.len()],
@@ -154,7 +151,7 @@ impl Work {
         self.flow_cache.clear();
         self.flow_cache.resize_with(p.flows.len(), || [FlowCache::with_modes(p.modes), FlowCache::with_modes(p.modes)]);
         self.banks = super::coils::clocked_banks(p);
-        self.continuous = super::coils::continuous_bearings(p);
+        self.continuous = super::coils::continuous_bank(p);
         for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
             v.resize(p.section_columns(), 0.0);
         }
