@@ -33,7 +33,7 @@ impl fmt::Display for PackageError {
         match self {
             PackageError::MissingLibrary(p) => write!(
                 f,
-                "the FMU's shared library {} does not exist; run `cargo build --release` in the repository (it builds both FMU libraries), or give --lib-dir",
+                "the FMU's shared library {} does not exist; run `cargo build --profile fmu -p fmu-export -p fmu-amb-export -p fmu-rotor-export` in the repository (it builds both FMU libraries into target/fmu/ beside the exporter), or give --lib-dir",
                 p.display()
             ),
             PackageError::BadModelIdentifier(id) => {
@@ -351,12 +351,12 @@ mod tests {
     #[test]
     fn missing_library_names_the_path_and_the_fix() {
         let dir = Scratch::new("missing");
-        let lib = dir.0.join("target/release/libfmu_rotor.so");
+        let lib = dir.0.join("target/fmu/libfmu_rotor.so");
         let out = dir.0.join("rotor.fmu");
         let err = write_fmu(&out, "<x/>", "Rotor", &lib, &[], "").expect_err("must fail");
         assert!(matches!(err, PackageError::MissingLibrary(_)));
         let text = err.to_string();
-        assert!(text.contains("target/release/libfmu_rotor.so") && text.contains("cargo build --release"), "{text}");
+        assert!(text.contains("target/fmu/libfmu_rotor.so") && text.contains("cargo build --profile fmu"), "{text}");
         assert!(!out.exists());
     }
 

@@ -19,9 +19,10 @@ ROOT = Path(__file__).resolve().parents[2]
 """The repository root (the Cargo workspace)."""
 
 TARGET = ROOT / "target"
-RELEASE = TARGET / "release"
-EXPORTER = RELEASE / "fmu-export"
-LIBRARIES = (RELEASE / "libfmu_amb_export.so", RELEASE / "libfmu_rotor_export.so")
+BUILT = TARGET / "fmu"
+"""Where the exporter and the FMU libraries are built (cargo's profile fmu, in Cargo.toml)."""
+EXPORTER = BUILT / "fmu-export"
+LIBRARIES = (BUILT / "libfmu_amb_export.so", BUILT / "libfmu_rotor_export.so")
 PACKAGES = ("fmu-export", "fmu-amb-export", "fmu-rotor-export")
 FMU_DIR = TARGET / "fmus"
 """Where exported FMUs are kept: target/fmus/<machine name>/."""
@@ -72,7 +73,7 @@ def products() -> tuple[Path, ...]:
 
 
 def build(force: bool = False) -> None:
-    """`cargo build --release` of the exporter and the two FMU libraries, unless they are newer
+    """`cargo build --profile fmu` of the exporter and the two FMU libraries, unless they are newer
     than every Rust source and manifest of the workspace."""
     if not force:
         try:
@@ -81,7 +82,7 @@ def build(force: bool = False) -> None:
             oldest = -1.0
         if oldest >= _newest_source_mtime():
             return
-    cmd = ["cargo", "build", "--release", "--quiet"]
+    cmd = ["cargo", "build", "--profile", "fmu", "--quiet"]
     for p in PACKAGES:
         cmd += ["-p", p]
     _run(cmd, "cargo build")

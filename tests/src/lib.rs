@@ -27,13 +27,14 @@ pub struct MachineFmus {
 
 const PACKAGES: [&str; 3] = ["fmu-export", "fmu-amb-export", "fmu-rotor-export"];
 
-fn release() -> PathBuf {
-    // The scripts and these tests use the default target/ (CARGO_TARGET_DIR unset).
-    root().join("target").join("release")
+/// Where the exporter and the FMU libraries are built: cargo's profile fmu (Cargo.toml), in the
+/// default target/ (CARGO_TARGET_DIR unset), as the scripts build them.
+fn built() -> PathBuf {
+    root().join("target").join("fmu")
 }
 
 fn products() -> Vec<PathBuf> {
-    let r = release();
+    let r = built();
     vec![r.join("fmu-export"), r.join("libfmu_amb_export.so"), r.join("libfmu_rotor_export.so")]
 }
 
@@ -54,9 +55,8 @@ fn machine_name(toml_path: &Path) -> String {
         .unwrap_or_else(|| panic!("{}: no name", toml_path.display()))
 }
 
-/// The FMUs of `examples/<example>.toml`, in target/fmus/<name>/. The release libraries and the
-/// exporter are built only if missing (`cargo test --workspace --release` and scripts/setup
-/// build them); the FMUs are exported again when older than the exporter, the libraries or the
+/// The FMUs of `examples/<example>.toml`, in target/fmus/<name>/. The FMU libraries and the
+/// exporter (profile fmu) are built only if missing (scripts/setup builds them); the FMUs are exported again when older than the exporter, the libraries or the
 /// machine file.
 pub fn example_fmus(example: &str) -> MachineFmus {
     let mut guard = EXPORTS.lock().unwrap_or_else(|p| p.into_inner());
@@ -67,12 +67,12 @@ pub fn example_fmus(example: &str) -> MachineFmus {
     let root = root();
     if products().iter().any(|p| !p.exists()) {
         let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-        cmd.current_dir(&root).env_remove("CARGO_TARGET_DIR").args(["build", "--release"]);
+        cmd.current_dir(&root).env_remove("CARGO_TARGET_DIR").args(["build", "--profile", "fmu"]);
         for p in PACKAGES {
             cmd.args(["-p", p]);
         }
         let st = cmd.status().expect("run cargo build");
-        assert!(st.success(), "cargo build --release of the FMU libraries failed");
+        assert!(st.success(), "cargo build --profile fmu of the FMU libraries failed");
     }
     let machine = root.join("examples").join(format!("{example}.toml"));
     let name = machine_name(&machine);
@@ -90,7 +90,7 @@ pub fn example_fmus(example: &str) -> MachineFmus {
     };
     if stale {
         std::fs::create_dir_all(&out).unwrap();
-        let o = Command::new(release().join("fmu-export"))
+        let o = Command::new(built().join("fmu-export"))
             .arg(&machine)
             .arg("--out")
             .arg(&out)

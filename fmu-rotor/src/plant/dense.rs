@@ -5,7 +5,7 @@
 //! The kernel runs over blocks of four columns, each kept in a register while the rows stream by,
 //! so that with AVX (chosen at run time) it costs about one vector multiply and add per four
 //! products. The AVX and the portable versions do the same arithmetic in the same order (no fused
-//! multiply-add), so that results do not depend on the processor.
+//! multiply-add), so that the choice of version does not change the results.
 
 /// Columns per block of [`add_transposed_products`].
 pub const BLOCK: usize = 4;
