@@ -223,7 +223,7 @@ impl RotorState {
         w.put_f64s(&[i.drive_torque, i.speed_command, i.base_acceleration[0], i.base_acceleration[1]]);
         w.put_f64s(&i.load_force.iter().flat_map(|f| *f).collect::<Vec<_>>());
         let s = &self.plant;
-        w.put_f64s(&[s.time, s.angle, s.speed]);
+        w.put_f64s(&[s.time, s.angle, s.speed, s.pending_turn]);
         for v in [&s.a, &s.b, &s.va, &s.vb, &s.flux, &s.sensor, &s.last_error] {
             w.put_f64s(v);
         }
@@ -283,7 +283,7 @@ impl RotorState {
         let [drive_torque, speed_command, base_y, base_z] = fixed::<4>(r.f64s()?)?;
         let load_force = r.f64s()?.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
         let inputs = Inputs { current_command, drive_torque, speed_command, base_acceleration: [base_y, base_z], load_force };
-        let [time, angle, speed] = fixed::<3>(r.f64s()?)?;
+        let [time, angle, speed, pending_turn] = fixed::<4>(r.f64s()?)?;
         let (a, b, va, vb, flux, sensor) = (r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?);
         let last_error = r.f64s()?;
         let levels = r.u32()? as usize;
@@ -303,6 +303,7 @@ impl RotorState {
             b,
             va,
             vb,
+            pending_turn,
             angle,
             speed,
             flux,

@@ -355,7 +355,7 @@ fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<Spe
     complete_velocities(p, s, ramp, t0, h, w, Completion::Predict);
     forces(p, s, inp, tun, ramp, Hold::End, epoch, w);
     complete_velocities(p, s, ramp, t0, h, w, Completion::Correct);
-    gyroscopic_turn(p, s, 0.5 * h, w);
+    s.pending_turn = turn_angle(p, s, 0.5 * h);
     super::coils::advance_sensors(p, s, h, w);
 }
 
@@ -388,10 +388,23 @@ fn record_displacements(p: &Plant, s: &State, start: bool, w: &mut Work) {
     }
 }
 
-/// The exact flow of v' = i (2 omega / m0) P v over h: with P = Q diag(lambda) Q^T, each
-/// component of Q^T v turns by the angle (2 omega / m0) lambda_j h.
+/// The turn angle (2 omega / m0) h of the gyroscopic flow over h at the speed now.
+fn turn_angle(p: &Plant, s: &State, h: f64) -> f64 {
+    2.0 * s.speed / p.modal_mass * h
+}
+
+/// The modal velocities themselves: the pending half turn of the last step applied (the outputs
+/// at a communication point that depend on velocities call this; inside a step there is none).
+pub fn velocities(p: &Plant, s: &mut State, w: &mut Work) {
+    gyroscopic_turn(p, s, 0.0, w);
+}
+
+/// The exact flow of v' = i (2 omega / m0) P v over h, after the pending turn of the last step:
+/// with P = Q diag(lambda) Q^T, each component of Q^T v turns by the angle
+/// ((2 omega / m0) h + pending) lambda_j. The turns share the basis Q, so they add: the last step's
+/// second half turn and this step's first cost one turn.
 fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
-    let angle = 2.0 * s.speed / p.modal_mass * h;
+    let angle = turn_angle(p, s, h) + std::mem::take(&mut s.pending_turn);
     if angle == 0.0 {
         return;
     }
@@ -584,6 +597,9 @@ enum MagnetForces {
 /// and the spin acceleration (adding the bearings' share to the generalized forces), as `e`
 /// says; returns the friction torque.
 fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, e: Evaluation, w: &mut Work) -> f64 {
+    if s.pending_turn != 0.0 && needs_velocities(p, e.at, w) {
+        velocities(p, s, w);
+    }
     radial_bearing_forces(p, s, tun, e, w);
     let friction_torque = retainer_forces(p, s, e.at, w);
     axial_forces(p, s, e.magnets, w);
@@ -598,6 +614,15 @@ fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: 
         }
     };
     friction_torque
+}
+
+/// Whether the bearing forces depend on the velocities: a linear bearing's damping, or a retainer
+/// in contact (at the recorded positions `at`).
+fn needs_velocities(p: &Plant, at: Hold, w: &Work) -> bool {
+    let [y, z] = if at == Hold::Start { &w.section_start } else { &w.section_end };
+    let first = 2 * p.radial.len();
+    let linear = p.settings.laws.iter().any(|law| matches!(law, super::BearingLaw::Linear { .. }));
+    linear || p.retainers.iter().enumerate().any(|(j, (_, r))| r.touches([y[first + j], z[first + j]]))
 }
 
 /// Magnet (or linear-bearing) forces; the generalized force is the remainder F + s_b y over the

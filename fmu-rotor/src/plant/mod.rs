@@ -199,6 +199,10 @@ pub struct State {
     pub b: Vec<f64>,
     pub va: Vec<f64>,
     pub vb: Vec<f64>,
+    /// The gyroscopic turn (2 omega / m0) h of the last half step, not yet applied to va, vb: it
+    /// joins the next step's first half turn (see [`integrator`]); [`integrator::velocities`]
+    /// applies it where the velocities themselves are needed.
+    pub pending_turn: f64,
     pub angle: f64,
     pub speed: f64,
     /// Flux linkage of every magnet (Wb), same order as the current commands.
@@ -494,6 +498,7 @@ impl Plant {
             b: vec![0.0; k],
             va: vec![0.0; k],
             vb: vec![0.0; k],
+            pending_turn: 0.0,
             angle: 0.0,
             speed,
             flux,
