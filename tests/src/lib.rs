@@ -42,6 +42,28 @@ fn mtime(p: &Path) -> Option<std::time::SystemTime> {
     std::fs::metadata(p).and_then(|m| m.modified()).ok()
 }
 
+/// The newest modification time of the Rust sources and manifests the FMUs are built from (the
+/// workspace without target/, tests/, fuzz/ and hidden folders).
+fn newest_source(dir: &Path) -> Option<std::time::SystemTime> {
+    let mut newest = None;
+    for entry in std::fs::read_dir(dir).ok()?.flatten() {
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let time = if path.is_dir() {
+            if name.starts_with('.') || ["target", "tests", "fuzz", "out", "scripts"].contains(&name.as_str()) {
+                continue;
+            }
+            newest_source(&path)
+        } else if name.ends_with(".rs") || name == "Cargo.toml" || name == "Cargo.lock" {
+            mtime(&path)
+        } else {
+            None
+        };
+        newest = newest.max(time);
+    }
+    newest
+}
+
 static EXPORTS: Mutex<Option<HashMap<String, MachineFmus>>> = Mutex::new(None);
 
 fn machine_name(toml_path: &Path) -> String {
@@ -56,8 +78,9 @@ fn machine_name(toml_path: &Path) -> String {
 }
 
 /// The FMUs of `examples/<example>.toml`, in target/fmus/<name>/. The FMU libraries and the
-/// exporter (profile fmu) are built only if missing (scripts/setup builds them); the FMUs are exported again when older than the exporter, the libraries or the
-/// machine file.
+/// exporter (profile fmu, which `cargo test` does not build) are built when missing or older than
+/// a Rust source or manifest of the workspace (scripts/setup builds them too); the FMUs are
+/// exported again when older than the exporter, the libraries or the machine file.
 pub fn example_fmus(example: &str) -> MachineFmus {
     let mut guard = EXPORTS.lock().unwrap_or_else(|p| p.into_inner());
     let map = guard.get_or_insert_with(HashMap::new);
@@ -65,7 +88,8 @@ pub fn example_fmus(example: &str) -> MachineFmus {
         return f.clone();
     }
     let root = root();
-    if products().iter().any(|p| !p.exists()) {
+    let oldest_product = products().iter().map(|p| mtime(p)).collect::<Option<Vec<_>>>().and_then(|v| v.into_iter().min());
+    if oldest_product.is_none_or(|o| newest_source(&root).is_some_and(|n| n > o)) {
         let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
         cmd.current_dir(&root).env_remove("CARGO_TARGET_DIR").args(["build", "--profile", "fmu"]);
         for p in PACKAGES {
