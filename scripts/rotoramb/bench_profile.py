@@ -26,11 +26,12 @@ OUT = ROOT / "out" / "bench"
 STEPS = {"overhead": 2000, "linear": 10000, "fmu": 1000, "scaling": 1000}
 """Communication steps profiled per case group (the linear case always runs its 1 s, 10 000 steps)."""
 LINE = re.compile(r"^\s*([\d,]+) \(\s*[\d.]+%\)\s+(?:=> )?([^:]*):(.*?)(?: \[[^\]]*\])?(?: \(\d+x\))?$")
-INCLUSIVE = {
-    "exchange": "fmu_suite::Pair::exchange",
-    "rotor_model": "<fmu_rotor::RotorFmu as fmi_slave::model::CoSimModel>::do_step",
-    "amb_model": "<fmu_amb::fmu::AmbFmu as fmi_slave::model::CoSimModel>::do_step",
-}
+EXCHANGE = "fmu_suite::Pair::exchange"
+DO_STEP = "fmi_sys::fmi2::Fmi2Binding::fmi2DoStep"
+"""The master's fmi2DoStep binding, whose inclusive cost holds both FMUs' doSteps."""
+AMB_DO_STEP = re.compile(r"^\s*([\d,]+) \(.*:fmi2DoStep \[[^\]]*fmu_amb\.so\]$", re.M)
+"""The controller's own fmi2DoStep (the FMU libraries are built with whole-program optimization,
+which inlines the models' doStep into it), told apart by its shared object."""
 
 
 def costs(output: str, combine=sum) -> dict[str, int]:
@@ -58,8 +59,10 @@ def profile(binary: str, case: str, steps: int) -> str:
     subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=ROOT)
     exclusive = costs(annotate(data, False))
     total = sum(exclusive.values())
-    inclusive = costs(annotate(data, True), max)
-    parts = {k: inclusive.get(name, 0) for k, name in INCLUSIVE.items()}
+    listing = annotate(data, True)
+    inclusive = costs(listing, max)
+    amb = max((int(m.group(1).replace(",", "")) for m in AMB_DO_STEP.finditer(listing)), default=0)
+    parts = {"exchange": inclusive.get(EXCHANGE, 0), "rotor_model": inclusive.get(DO_STEP, 0) - amb, "amb_model": amb}
     top = sorted(exclusive.items(), key=lambda kv: -kv[1])
     (OUT / f"profile-{case}.txt").write_text(
         f"callgrind, {steps} communication steps of {case}, collected inside fmi2DoStep/GetReal/SetReal: {total} instructions\n"

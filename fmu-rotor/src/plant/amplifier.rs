@@ -92,6 +92,20 @@ pub fn switch_sign(level: f64, e: f64, previous: f64, dead_zone: f64) -> f64 {
     (1.0 - plus - minus) * leaving * (below - above) + plus * (1.0 - above) + minus * (below - 1.0)
 }
 
+/// The averaged amplifier's voltage: U = R I + L w_bw (I_cc - I), limited to +/-`limit` (an
+/// infinite limit for an ideal current source), without branches.
+#[inline(always)]
+pub fn averaged_voltage(resistance: f64, inductance: f64, bandwidth: f64, current: f64, command: f64, limit: f64) -> f64 {
+    let wanted = resistance * current + inductance * bandwidth * (command - current);
+    if wanted > limit {
+        limit
+    } else if wanted < -limit {
+        -limit
+    } else {
+        wanted
+    }
+}
+
 impl Amplifier {
     pub fn from_machine(a: &machine::Amplifier) -> Amplifier {
         let clock_period = 1.0 / a.clock;
@@ -125,9 +139,9 @@ impl Amplifier {
         }
     }
 
-    /// The averaged amplifier's voltage: U = R I + L w_bw (I_cc - I), limited to +/-Umax.
+    /// The averaged amplifier's voltage (see [`averaged_voltage`]).
     pub fn averaged_voltage(&self, resistance: f64, inductance: f64, bandwidth: f64, current: f64, command: f64) -> f64 {
-        (resistance * current + inductance * bandwidth * (command - current)).clamp(-self.u_max, self.u_max)
+        averaged_voltage(resistance, inductance, bandwidth, current, command, self.u_max)
     }
 }
 

@@ -9,7 +9,7 @@
 //! integrated exactly too: unsaturated, dPsi/dt = w_bw (L I_cc - Psi); saturated, U = +/-Umax.
 //! The coil current cannot reverse: the flux stops at zero.
 
-use super::amplifier::{switch_sign, Level};
+use super::amplifier::{averaged_voltage, switch_sign, Level};
 use super::integrator::{Hold, Work};
 use super::{Inputs, Plant, State};
 
@@ -47,7 +47,7 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
     match amp {
         Some(a) if !p.settings.averaged_amplifier => a.voltage(s.level[m]),
         Some(a) => a.averaged_voltage(magnet.resistance, inductance, bandwidth, current, command),
-        None => magnet.resistance * current + inductance * bandwidth * (command - current),
+        None => averaged_voltage(magnet.resistance, inductance, bandwidth, current, command, f64::INFINITY),
     }
 }
 
@@ -550,9 +550,8 @@ fn relax(bank: &mut ContinuousBank, bandwidth: f64, dt: f64, r: &Relaxation) {
         let force_coefficient = force_constant[k] * (inverse_inductance * inverse_inductance) / (gap0 * gap0);
         let before = flux[k];
         let current = before * inverse_inductance;
-        let wanted = resistance[k] * current + inductance * bandwidth * (command[k] - current);
         let limit = u_max[k];
-        let u = if wanted > limit { limit } else if wanted < -limit { -limit } else { wanted };
+        let u = averaged_voltage(resistance[k], inductance, bandwidth, current, command[k], limit);
         // Unsaturated: relaxation to the target flux.
         let target = inductance * if command[k] > 0.0 { command[k] } else { 0.0 };
         let d = before - target;
