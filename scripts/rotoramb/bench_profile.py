@@ -6,7 +6,7 @@ instantiation nor initialization is counted), split into the rotor model's doSte
 controller's, the get/set of the exchange and the rest (the FMI wrappers), and the functions
 that dominate (exclusive cost, summed over inlined source files). Prints one line per case:
 
-    profile case=<c> steps=<n> ir_per_step=<n> rotor_model=<n> amb_model=<n> exchange=<n> top=<fn>:<pct>;...
+    profile case=<c> steps=<n> ir_per_step=<n> exchange=<n> do_steps=<n> top=<fn>:<pct>;...
 
 and writes the 25 costliest functions to out/bench/profile-<case>.txt.
 
@@ -28,10 +28,10 @@ STEPS = {"overhead": 2000, "linear": 10000, "fmu": 1000, "scaling": 1000}
 LINE = re.compile(r"^\s*([\d,]+) \(\s*[\d.]+%\)\s+(?:=> )?([^:]*):(.*?)(?: \[[^\]]*\])?(?: \(\d+x\))?$")
 EXCHANGE = "fmu_suite::Pair::exchange"
 DO_STEP = "fmi_sys::fmi2::Fmi2Binding::fmi2DoStep"
-"""The master's fmi2DoStep binding, whose inclusive cost holds both FMUs' doSteps."""
-AMB_DO_STEP = re.compile(r"^\s*([\d,]+) \(.*:fmi2DoStep \[[^\]]*fmu_amb\.so\]$", re.M)
-"""The controller's own fmi2DoStep (the FMU libraries are built with whole-program optimization,
-which inlines the models' doStep into it), told apart by its shared object."""
+"""The master's fmi2DoStep binding: its inclusive cost holds both FMUs' doSteps (the FMU libraries
+are built with whole-program optimization, which inlines each model's doStep into its fmi2DoStep
+and splits that over the source files, so the two are not told apart here; the overhead rows time
+the controller's doStep alone)."""
 
 
 def costs(output: str, combine=sum) -> dict[str, int]:
@@ -59,10 +59,8 @@ def profile(binary: str, case: str, steps: int) -> str:
     subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=ROOT)
     exclusive = costs(annotate(data, False))
     total = sum(exclusive.values())
-    listing = annotate(data, True)
-    inclusive = costs(listing, max)
-    amb = max((int(m.group(1).replace(",", "")) for m in AMB_DO_STEP.finditer(listing)), default=0)
-    parts = {"exchange": inclusive.get(EXCHANGE, 0), "rotor_model": inclusive.get(DO_STEP, 0) - amb, "amb_model": amb}
+    inclusive = costs(annotate(data, True), max)
+    parts = {"exchange": inclusive.get(EXCHANGE, 0), "do_steps": inclusive.get(DO_STEP, 0)}
     top = sorted(exclusive.items(), key=lambda kv: -kv[1])
     (OUT / f"profile-{case}.txt").write_text(
         f"callgrind, {steps} communication steps of {case}, collected inside fmi2DoStep/GetReal/SetReal: {total} instructions\n"

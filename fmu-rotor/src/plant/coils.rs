@@ -58,21 +58,35 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
 /// rotor held the coils do not interact: the magnets of all the bearings whose amplifiers share a
 /// clock run together through its ticks, as the lanes of one [`ClockedBank`].
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, hold: Hold, w: &mut Work) {
+    // The lanes hold the coils' state from the first half step's start to the second's end (nothing
+    // reads the flux in between).
     if let Some(mut bank) = w.continuous.take() {
         let relaxation = w.relaxation.of(p.settings.amplifier_bandwidth, duration);
-        bank.load(s, inp, held_displacements(w, hold));
+        if hold == Hold::Start {
+            bank.load_state(s, inp);
+        }
+        bank.hold_at(held_displacements(w, hold));
         relax(&mut bank, p.settings.amplifier_bandwidth, duration, &relaxation);
-        bank.store(s, w);
+        bank.store_forces(w);
+        if hold == Hold::End {
+            bank.store_state(s);
+        }
         w.continuous = Some(bank);
     }
     let mut banks = std::mem::take(&mut w.banks);
     for bank in &mut banks {
-        bank.load(s, inp, held_displacements(w, hold));
+        if hold == Hold::Start {
+            bank.load_state(s, inp);
+        }
+        bank.hold_at(held_displacements(w, hold));
         let ticks = advance_clocked(bank, s, inp, s.ticks[bank.bearings[0]], t0, t0 + duration);
         for &b in &bank.bearings {
             s.ticks[b] = ticks;
         }
-        bank.store(s, duration, w);
+        bank.store_forces(duration, w);
+        if hold == Hold::End {
+            bank.store_state(s);
+        }
     }
     w.banks = banks;
 }
@@ -285,24 +299,32 @@ impl ClockedBank {
         }
     }
 
-    /// The bank's magnets at their state now, their coils held with the rotor displaced by `y`
-    /// towards each magnet (the inductance L = L0 S / (S - y) and the force F = C (I / (S0 - y))^2
-    /// with I = Psi / L, each gap kept above [`super::magnet::MIN_GAP_FRACTION`] of its size).
-    fn load(&mut self, s: &State, inp: &Inputs, y: &[f64]) {
+    /// The bank's magnets at their state now.
+    fn load_state(&mut self, s: &State, inp: &Inputs) {
         let n = self.magnet.len();
-        let (flux, level, last_error, command, held) = (&mut self.flux[..n], &mut self.level[..n], &mut self.last_error[..n], &mut self.command[..n], &mut self.held[..n]);
+        let (flux, level, last_error, command) = (&mut self.flux[..n], &mut self.level[..n], &mut self.last_error[..n], &mut self.command[..n]);
         for (k, &m) in self.magnet.iter().enumerate() {
             flux[k] = s.flux[m];
             level[k] = s.level[m].sign();
             last_error[k] = s.last_error[m];
             command[k] = inp.current_command[m];
+        }
+    }
+
+    /// The coils held with the rotor displaced by `y` towards each magnet (the inductance
+    /// L = L0 S / (S - y) and the force F = C (I / (S0 - y))^2 with I = Psi / L, each gap kept
+    /// above [`super::magnet::MIN_GAP_FRACTION`] of its size).
+    fn hold_at(&mut self, y: &[f64]) {
+        let n = self.magnet.len();
+        let held = &mut self.held[..n];
+        for (k, &m) in self.magnet.iter().enumerate() {
             held[k] = y[m];
         }
         let (gap_size, gap0_size, inverse_l0_s, resistance, force_constant) = (&self.s[..n], &self.s0[..n], &self.inverse_l0_s[..n], &self.resistance[..n], &self.force_constant[..n]);
         let (inverse_inductance, force_coefficient, rate) = (&mut self.inverse_inductance[..n], &mut self.force_coefficient[..n], &mut self.rate[..n]);
         for k in 0..n {
-            let gap = (gap_size[k] - held[k]).max(super::magnet::MIN_GAP_FRACTION * gap_size[k]);
-            let gap0 = (gap0_size[k] - held[k]).max(super::magnet::MIN_GAP_FRACTION * gap0_size[k]);
+            let gap = least_gap(gap_size[k] - held[k], gap_size[k]);
+            let gap0 = least_gap(gap0_size[k] - held[k], gap0_size[k]);
             inverse_inductance[k] = gap * inverse_l0_s[k];
             force_coefficient[k] = force_constant[k] * (inverse_inductance[k] * inverse_inductance[k]) / (gap0 * gap0);
             rate[k] = resistance[k] * inverse_inductance[k];
@@ -352,19 +374,38 @@ impl ClockedBank {
         }
     }
 
-    /// Back into the state: flux, level, last error; each magnet's mean force over `duration`
-    /// and its voltage over the last interval.
-    fn store(&self, s: &mut State, duration: f64, w: &mut Work) {
+    /// Each magnet's mean force over `duration` and its voltage over the last interval.
+    fn store_forces(&self, duration: f64, w: &mut Work) {
         let n = self.magnet.len();
-        let (flux, level, last_error, force_coefficient, twice_integral, voltage) = (&self.flux[..n], &self.level[..n], &self.last_error[..n], &self.force_coefficient[..n], &self.twice_integral[..n], &self.voltage[..n]);
+        let (force_coefficient, twice_integral, voltage) = (&self.force_coefficient[..n], &self.twice_integral[..n], &self.voltage[..n]);
         let half_over_duration = 0.5 / duration;
+        for (k, &m) in self.magnet.iter().enumerate() {
+            w.mean_magnet_force[m] = force_coefficient[k] * twice_integral[k] * half_over_duration;
+            w.voltage[m] = voltage[k];
+        }
+    }
+
+    /// Back into the state: flux, level, last error.
+    fn store_state(&self, s: &mut State) {
+        let n = self.magnet.len();
+        let (flux, level, last_error) = (&self.flux[..n], &self.level[..n], &self.last_error[..n]);
         for (k, &m) in self.magnet.iter().enumerate() {
             s.flux[m] = flux[k];
             s.level[m] = Level::from_sign(level[k]);
             s.last_error[m] = last_error[k];
-            w.mean_magnet_force[m] = force_coefficient[k] * twice_integral[k] * half_over_duration;
-            w.voltage[m] = voltage[k];
         }
+    }
+}
+
+/// A magnet gap kept above [`super::magnet::MIN_GAP_FRACTION`] of its size (as
+/// [`super::magnet::Magnet::inductance`] and `force` keep it), without a branch.
+#[inline(always)]
+fn least_gap(gap: f64, size: f64) -> f64 {
+    let least = super::magnet::MIN_GAP_FRACTION * size;
+    if gap > least {
+        gap
+    } else {
+        least
     }
 }
 
@@ -502,28 +543,40 @@ impl ContinuousBank {
         }
     }
 
-    /// The lanes' flux and command now, the rotor displaced by `y` towards each magnet.
-    fn load(&mut self, s: &State, inp: &Inputs, y: &[f64]) {
+    /// The lanes' flux and command now.
+    fn load_state(&mut self, s: &State, inp: &Inputs) {
         for (k, &m) in self.magnet.iter().enumerate() {
             self.flux[k] = s.flux[m];
             self.command[k] = inp.current_command[m];
+        }
+    }
+
+    /// The rotor displaced by `y` towards each magnet.
+    fn hold_at(&mut self, y: &[f64]) {
+        for (k, &m) in self.magnet.iter().enumerate() {
             self.held[k] = y[m];
         }
     }
 
-    /// Back into the state: flux; each magnet's voltage and mean force.
-    fn store(&self, s: &mut State, w: &mut Work) {
+    /// Each magnet's voltage and mean force.
+    fn store_forces(&self, w: &mut Work) {
         for (k, &m) in self.magnet.iter().enumerate() {
-            s.flux[m] = self.flux[k];
             w.voltage[m] = self.voltage[k];
             w.mean_magnet_force[m] = self.mean_force[k];
+        }
+    }
+
+    /// Back into the state: the flux.
+    fn store_state(&self, s: &mut State) {
+        for (k, &m) in self.magnet.iter().enumerate() {
+            s.flux[m] = self.flux[k];
         }
     }
 }
 
 
 /// The continuous bank's flux, voltage and mean force over dt (the gaps and forces as in
-/// [`ClockedBank::load`]; the voltage R I + L w_bw (I_cc - I) within +/-Umax), in vector lanes
+/// [`ClockedBank::hold_at`]; the voltage R I + L w_bw (I_cc - I) within +/-Umax), in vector lanes
 /// without branches (compiled also for AVX2, chosen at run time, with the same arithmetic).
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn relax(bank: &mut ContinuousBank, bandwidth: f64, dt: f64, r: &Relaxation) {
@@ -531,11 +584,7 @@ fn relax(bank: &mut ContinuousBank, bandwidth: f64, dt: f64, r: &Relaxation) {
     let ContinuousBank { s, s0, l0_s, inverse_l0_s, resistance, force_constant, u_max, flux, command, held, rate, decay, gain, voltage, mean_force, .. } = bank;
     let (s, s0, l0_s, inverse_l0_s, resistance, force_constant, u_max) = (&s[..n], &s0[..n], &l0_s[..n], &inverse_l0_s[..n], &resistance[..n], &force_constant[..n], &u_max[..n]);
     let (flux, command, held, rate, voltage, mean_force) = (&mut flux[..n], &command[..n], &held[..n], &mut rate[..n], &mut voltage[..n], &mut mean_force[..n]);
-    let gap_of = |k: usize| {
-        let gap = s[k] - held[k];
-        let least = super::magnet::MIN_GAP_FRACTION * s[k];
-        if gap > least { gap } else { least }
-    };
+    let gap_of = |k: usize| least_gap(s[k] - held[k], s[k]);
     for k in 0..n {
         rate[k] = resistance[k] * gap_of(k) * inverse_l0_s[k];
     }
@@ -543,9 +592,7 @@ fn relax(bank: &mut ContinuousBank, bandwidth: f64, dt: f64, r: &Relaxation) {
     let (decay, gain) = (&decay[..n], &gain[..n]);
     for k in 0..n {
         let gap = gap_of(k);
-        let gap0 = s0[k] - held[k];
-        let least0 = super::magnet::MIN_GAP_FRACTION * s0[k];
-        let gap0 = if gap0 > least0 { gap0 } else { least0 };
+        let gap0 = least_gap(s0[k] - held[k], s0[k]);
         let (inductance, inverse_inductance) = (l0_s[k] / gap, gap * inverse_l0_s[k]);
         let force_coefficient = force_constant[k] * (inverse_inductance * inverse_inductance) / (gap0 * gap0);
         let before = flux[k];
