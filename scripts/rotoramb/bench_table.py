@@ -213,10 +213,7 @@ def memory_rows(table: Table, fmu) -> None:
 
 def profile_rows(table: Table, profile) -> None:
     for _, p in profile:
-        if "do_steps" in p:
-            parts = f"doSteps of both FMUs {float(p['do_steps']) / 1e3:.1f}k, get/set {float(p['exchange']) / 1e3:.1f}k"
-        else:
-            parts = f"rotor model {float(p['rotor_model']) / 1e3:.1f}k, controller {float(p['amb_model']) / 1e3:.1f}k, get/set {float(p['exchange']) / 1e3:.1f}k"
+        parts = f"doSteps of both FMUs {float(p['do_steps']) / 1e3:.1f}k, get/set {float(p['exchange']) / 1e3:.1f}k"
         top = ", ".join(f"{f} {pct}%" for f, pct in (t.rsplit(":", 1) for t in p["top"].split(";")))
         table.row("profile", f"{p['case']}: instructions per communication step (callgrind, {p['steps']} steps)",
                   f"{float(p['ir_per_step']) / 1e3:.1f}k ({parts})", f"top: {top}")
