@@ -138,7 +138,8 @@ fn tail_transposed_products(data: &[f64], rows: usize, columns: usize, first: us
 mod avx {
     use std::arch::x86_64::*;
 
-    /// [`super::add_transposed_products`] with a block of four columns per 256-bit register.
+    /// [`super::add_transposed_products`] with a block of four columns per 256-bit register (the
+    /// last one partial when the columns are not a multiple of four).
     ///
     /// # Safety
     /// The processor must have AVX; `data` holds rows x columns values, x and y `rows`, the
@@ -167,8 +168,28 @@ mod avx {
                 _mm256_storeu_pd(oy, _mm256_add_pd(_mm256_loadu_pd(oy), _mm256_mul_pd(scale_y, sum_y)));
             }
         }
-        if blocks * super::BLOCK < columns {
-            super::tail_transposed_products(data, rows, columns, blocks * super::BLOCK, [sx, sy], [x, y], [out_x, out_y]);
+        let first = blocks * super::BLOCK;
+        if first < columns {
+            // The last columns as a partial block: masked loads and stores touch only them.
+            let lane = |l: usize| if first + l < columns { -1i64 } else { 0 };
+            let mask = _mm256_set_epi64x(lane(3), lane(2), lane(1), lane(0));
+            let mut sum_x = _mm256_setzero_pd();
+            let mut sum_y = _mm256_setzero_pd();
+            for i in 0..rows {
+                // SAFETY: the mask keeps the loads within row i's columns first..columns, and
+                // i < rows <= x.len(), y.len().
+                unsafe {
+                    let part = _mm256_maskload_pd(p.add(i * columns + first), mask);
+                    sum_x = _mm256_add_pd(sum_x, _mm256_mul_pd(_mm256_broadcast_sd(&*px.add(i)), part));
+                    sum_y = _mm256_add_pd(sum_y, _mm256_mul_pd(_mm256_broadcast_sd(&*py.add(i)), part));
+                }
+            }
+            // SAFETY: the mask keeps the loads and stores within the outputs' first..columns.
+            unsafe {
+                let (bx, by) = (out_x.as_mut_ptr().add(first), out_y.as_mut_ptr().add(first));
+                _mm256_maskstore_pd(bx, mask, _mm256_add_pd(_mm256_maskload_pd(bx, mask), _mm256_mul_pd(scale_x, sum_x)));
+                _mm256_maskstore_pd(by, mask, _mm256_add_pd(_mm256_maskload_pd(by, mask), _mm256_mul_pd(scale_y, sum_y)));
+            }
         }
     }
 }
