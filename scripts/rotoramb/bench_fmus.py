@@ -2,9 +2,9 @@
 
 Exports (with rotoramb.fmus, cached by modification time) the example machines, the benchmark
 machines of examples/bench/ and variants of the examples generated into out/bench/machines/:
-the test stand with K = 10, 20, 30 modes and the RSM with K = 10, 20, 40 (the [modal] mode count
-edited; the test stand's 72 degrees of freedom per plane do not take K = 40 beside its 8 static
-modes: the exporter finds the Rayleigh-Ritz basis dependent from K = 36 on), the test
+the test stand with K = 10, 20, 30, 40 modes and the RSM with K = 10, 20, 40 (the [modal] mode
+count edited; beside its 8 static modes the test stand's K = 40 uses 48 of its 72 degrees of
+freedom per plane, where the exporter takes the dense eigen-solution), the test
 stand with 3 and 4 radial AMB (extra bearings of the same kind, each with its sensor, at 350 mm
 on the motor section and at 450 mm on the upper shaft).
 Writes one line per case to out/bench/cases.txt:
@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from rotoramb.fmus import ROOT, export_fmus  # noqa: E402
 
 EXAMPLES = ROOT / "examples"
-MODE_COUNTS = {"test-stand": (10, 20, 30), "rsm": (10, 20, 40)}
+MODE_COUNTS = {"test-stand": (10, 20, 30, 40), "rsm": (10, 20, 40)}
 EXTRA_BEARING_POSITIONS = ("350 mm", "450 mm")  # stable at the rated speed; 150 or 200 mm are not
 
 
