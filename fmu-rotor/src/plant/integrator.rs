@@ -160,13 +160,14 @@ impl Work {
         }
     }
 
-    /// The step length h, or the last step's if h differs from it by round-off only (1e-10
-    /// relative): a master's communication points t and t + H give spans that differ from H, and
-    /// from each other, in the last bits, which would refresh every cached factor of h at each
-    /// step. The steps' sum drifts from the span by at most 1e-10 of a step per step, and the
-    /// time itself is set to each communication point exactly.
-    fn steady_step(&mut self, h: f64) -> f64 {
-        let same = (h - self.last_step).abs() <= 1e-10 * h;
+    /// The step length h, or the last step's if h differs from it by round-off only: a master's
+    /// communication points t and t + H give spans that differ from H, and from each other, by
+    /// up to a few units in the last place of t, which would refresh every cached factor of h at
+    /// each step. Taken as equal: within 1e-10 of h, or within 8 units of the last place of the
+    /// span's end `t_end` (what its round-off can reach on long runs). The steps then differ from
+    /// the span by at most that much; the time itself is set to each communication point exactly.
+    fn steady_step(&mut self, h: f64, t_end: f64) -> f64 {
+        let same = (h - self.last_step).abs() <= 1e-10 * h + 8.0 * f64::EPSILON * t_end.abs();
         if !same {
             self.last_step = h;
         }
@@ -243,7 +244,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
         let span = if span < tolerance { remaining } else { span };
         let span_end = s.time + span;
         let steps = (span / p.settings.max_step * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-        let h = w.steady_step(span / steps as f64);
+        let h = w.steady_step(span / steps as f64, span_end);
         for _ in 0..steps {
             let parts = contact_refinement(p, s, h, w);
             for _ in 0..parts {
@@ -791,6 +792,25 @@ fn apply_sensor_faults(p: &Plant, s: &mut State, tun: &Tunables) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_step_length_off_by_round_off_is_the_last_one() {
+        let mut w = super::Work::restored(1, vec![], vec![], vec![], vec![], vec![], 0.0);
+        // The spans of communication points t and t + 1e-4 far from 0 differ from 1e-4 in the
+        // last bits; each is taken as the first one.
+        assert_eq!(w.steady_step(1e-4, 1e-4), 1e-4);
+        let mut jittered = 0;
+        for t in [1.0, 7.3, 1234.5678, 86_400.25] {
+            let h = (t + 1e-4) - t;
+            jittered += usize::from(h != 1e-4);
+            assert_eq!(w.steady_step(h, t + 1e-4), 1e-4, "{t}: {h}");
+        }
+        assert_eq!(jittered, 4);
+        // A different step is taken as it is, and becomes the reference.
+        assert_eq!(w.steady_step(5e-5, 1.0), 5e-5);
+        assert_eq!(w.steady_step(5e-5 * (1.0 + 1e-12), 1.0), 5e-5);
+        assert_eq!(w.steady_step(1e-4, 1.0), 1e-4);
+    }
+
     #[test]
     fn series_sin_cos_matches_the_library_to_rounding() {
         for i in -1000..=1000 {
