@@ -224,6 +224,7 @@ impl RotorState {
         w.put_f64s(&i.load_force.iter().flat_map(|f| *f).collect::<Vec<_>>());
         let s = &self.plant;
         w.put_f64s(&[s.time, s.angle, s.speed, s.pending_turn]);
+        w.put_u32(s.pending_dynamic as u32);
         for v in [&s.a, &s.b, &s.va, &s.vb, &s.flux, &s.sensor, &s.last_error] {
             w.put_f64s(v);
         }
@@ -284,6 +285,7 @@ impl RotorState {
         let load_force = r.f64s()?.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
         let inputs = Inputs { current_command, drive_torque, speed_command, base_acceleration: [base_y, base_z], load_force };
         let [time, angle, speed, pending_turn] = fixed::<4>(r.f64s()?)?;
+        let pending_dynamic = r.u32()? as usize;
         let (a, b, va, vb, flux, sensor) = (r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?);
         let last_error = r.f64s()?;
         let levels = r.u32()? as usize;
@@ -304,6 +306,7 @@ impl RotorState {
             va,
             vb,
             pending_turn,
+            pending_dynamic,
             angle,
             speed,
             flux,

@@ -38,6 +38,46 @@ fn free_gyroscopic_rotor_conserves_energy() {
     assert!(worst < 1e-6, "relative energy drift {worst:e} over {duration} s");
 }
 
+/// The test stand (examples/test-stand.toml, with its static deformation modes, three of them
+/// too stiff for the 100 us step and treated quasi-statically), spinning freely on undamped linear
+/// bearings without gravity, imbalance or inner damping: the gyroscopic turn must not move energy
+/// into the quasi-static modes, where the linear flow would drop it (before the turn was restricted
+/// to the dynamic modes, it lost 17 % of the energy per second at 377 rad/s, 67 % at 1000 rad/s).
+#[test]
+fn free_spinning_rotor_with_quasi_static_modes_conserves_energy() {
+    let machine = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/test-stand.toml")).expect("test stand");
+    let machine = machine.replace("gravity = 9.81", "gravity = 0.0").replace("log_decrement = [0.02]", "log_decrement = [0.0]");
+    assert!(machine.contains("gravity = 0.0") && machine.contains("log_decrement = [0.0]"), "the test stand's file changed");
+    for speed in [377.0, 1000.0] {
+        let mut f = fmu(&machine);
+        for b in ["lower", "upper"] {
+            f.set_flag(&format!("{b}.linear"), true).unwrap();
+            f.set(&format!("{b}.k_linear"), 3.6e5).unwrap();
+            f.set(&format!("{b}.d_linear"), 0.0).unwrap();
+        }
+        f.set("spin.initial_speed", speed).unwrap();
+        f.set("imbalance.scale", 0.0).unwrap();
+        f.initialize().unwrap();
+        let (k, h) = (f.plant().modes, 1e-4);
+        let quasi_static = f.plant().omega.iter().filter(|&&w| w * h > 2.5).count();
+        assert!(quasi_static > 0, "the case needs quasi-static modes");
+        {
+            let s = f.plant_state_mut();
+            for m in 0..k - quasi_static {
+                s.a[m] = 1e-6 / (m + 1) as f64;
+                s.vb[m] = 1e-3 / (m + 1) as f64;
+            }
+        }
+        let e0 = f.plant().modal_energy(f.state().plant_ref());
+        let mut worst = 0.0f64;
+        run(&mut f, 0.0, 1.0, h, |_, f| {
+            let e = f.plant().modal_energy(f.state().plant_ref());
+            worst = worst.max((e - e0).abs() / e0);
+        });
+        assert!(worst < 1e-6, "{speed} rad/s: relative energy drift {worst:e} over 1 s");
+    }
+}
+
 /// The modal model's steady response to imbalance at speed w in complex form r = a + i b:
 /// (m0 Omega - C - (E - G) + i V + H^T (k + i w d) H - m0 w^2 + 2 w^2 P) R = w^2 (S1 + i S2)
 /// (the circulation force V b on a and -V a on b is -i V r), the displacement at a section with

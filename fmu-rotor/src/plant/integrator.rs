@@ -76,8 +76,10 @@ pub struct Work {
     /// The length of the last mechanical step (s; part of the FMU state, so that a restored
     /// run steps with the same bits).
     pub last_step: f64,
-    /// The gyroscopic turn's factors for the last turn angle (2 omega h / m0).
-    gyro_angle: f64,
+    /// The gyroscopic turn's factors for the last turn angle (2 omega h / m0) and count of
+    /// dynamic modes, and that count for the step length `dynamic_for.0`.
+    gyro_angle: (f64, usize),
+    dynamic_for: (f64, usize),
     gyro_sin: Vec<f64>,
     gyro_cos: Vec<f64>,
     /// Coil current of every magnet (A) and the voltage applied in the last kick (V).
@@ -133,7 +135,8 @@ impl Work {
             coupling_force: [vec![0.0; modes], vec![0.0; modes]],
             flow_cache: Vec::new(),
             last_step: f64::NAN,
-            gyro_angle: f64::NAN,
+            gyro_angle: (f64::NAN, 0),
+            dynamic_for: (f64::NAN, 0),
             gyro_sin: vec![0.0; modes],
             gyro_cos: vec![0.0; modes],
             current,
@@ -172,6 +175,14 @@ impl Work {
             self.last_step = h;
         }
         self.last_step
+    }
+
+    /// The number of modes a step of length h integrates dynamically (cached for the last h).
+    fn dynamic_modes(&mut self, p: &Plant, h: f64) -> usize {
+        if self.dynamic_for.0 != h {
+            self.dynamic_for = (h, p.gyroscopic_turns.dynamic_modes(h));
+        }
+        self.dynamic_for.1
     }
 
     pub fn new(p: &Plant) -> Work {
@@ -344,7 +355,7 @@ fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<Spe
     record_displacements(p, s, true, w);
     super::coils::advance(p, s, inp, t0, 0.5 * h, Hold::Start, w);
     set_speed(s, ramp, t0);
-    gyroscopic_turn(p, s, 0.5 * h, w);
+    gyroscopic_turn(p, s, h, w);
     forces(p, s, inp, tun, ramp, Hold::Start, epoch, w);
     drift(p, s, ramp, t0, h, w);
     s.time = t0 + h;
@@ -357,6 +368,7 @@ fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<Spe
     forces(p, s, inp, tun, ramp, Hold::End, epoch, w);
     complete_velocities(p, s, ramp, t0, h, w, Completion::Correct);
     s.pending_turn = turn_angle(p, s, 0.5 * h);
+    s.pending_dynamic = w.dynamic_modes(p, h);
     super::coils::advance_sensors(p, s, h, w);
 }
 
@@ -397,23 +409,36 @@ fn turn_angle(p: &Plant, s: &State, h: f64) -> f64 {
 /// The modal velocities themselves: the pending half turn of the last step applied (the outputs
 /// at a communication point that depend on velocities call this; inside a step there is none).
 pub fn velocities(p: &Plant, s: &mut State, w: &mut Work) {
-    gyroscopic_turn(p, s, 0.0, w);
+    let angle = std::mem::take(&mut s.pending_turn);
+    apply_turn(p, s, s.pending_dynamic, angle, w);
 }
 
-/// The exact flow of v' = i (2 omega / m0) P v over h, after the pending turn of the last step:
-/// with P = Q diag(lambda) Q^T, each component of Q^T v turns by the angle
-/// ((2 omega / m0) h + pending) lambda_j. The turns share the basis Q, so they add: the last step's
-/// second half turn and this step's first cost one turn.
+/// The exact gyroscopic flow over the first half of a step of length h, after the pending turn
+/// of the last step ([`super::gyroscopic`]): with P_dd = Q diag(lambda) Q^T over the step's
+/// dynamic modes, each component of Q^T v turns by ((2 omega / m0) h / 2 + pending) lambda_j.
+/// Turns over the same modes share the basis Q, so they add: the last step's second half turn and
+/// this step's first cost one turn (a step with other dynamic modes, as in a refined contact,
+/// applies the pending turn first).
 fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
-    let angle = turn_angle(p, s, h) + std::mem::take(&mut s.pending_turn);
+    let dynamic = w.dynamic_modes(p, h);
+    if s.pending_dynamic != dynamic {
+        velocities(p, s, w);
+    }
+    let angle = turn_angle(p, s, 0.5 * h) + std::mem::take(&mut s.pending_turn);
+    apply_turn(p, s, dynamic, angle, w);
+}
+
+/// Turns the velocities by `angle` over `dynamic` modes.
+fn apply_turn(p: &Plant, s: &mut State, dynamic: usize, angle: f64, w: &mut Work) {
     if angle == 0.0 {
         return;
     }
-    if w.gyro_angle != angle {
-        turn_factors(angle, &p.gyroscopic_values, &mut w.gyro_sin, &mut w.gyro_cos);
-        w.gyro_angle = angle;
+    let turn = p.gyroscopic_turns.turn(dynamic);
+    if w.gyro_angle != (angle, dynamic) {
+        turn_factors(angle, &turn.values, &mut w.gyro_sin, &mut w.gyro_cos);
+        w.gyro_angle = (angle, dynamic);
     }
-    p.gyroscopic_vectors.transpose_mul2(&s.va, &s.vb, &mut w.xa, &mut w.xb);
+    turn.vectors.transpose_mul2(&s.va, &s.vb, &mut w.xa, &mut w.xb);
     let n = p.modes;
     let (xa, xb, sin, cos) = (&mut w.xa[..n], &mut w.xb[..n], &w.gyro_sin[..n], &w.gyro_cos[..n]);
     for j in 0..n {
@@ -421,7 +446,7 @@ fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
         xa[j] = x * cos[j] - y * sin[j];
         xb[j] = x * sin[j] + y * cos[j];
     }
-    p.gyroscopic_vectors_t.transpose_mul2(&w.xa, &w.xb, &mut s.va, &mut s.vb);
+    turn.vectors_t.transpose_mul2(&w.xa, &w.xb, &mut s.va, &mut s.vb);
 }
 
 /// sin and cos of the angles `angle` lambda_j into `sin`, `cos`: below 0.25 rad (the gyroscopic

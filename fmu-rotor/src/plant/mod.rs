@@ -10,6 +10,7 @@
 pub mod amplifier;
 pub mod coils;
 pub mod dense;
+pub mod gyroscopic;
 pub mod inner_damping;
 pub mod linear_flow;
 pub mod integrator;
@@ -107,11 +108,8 @@ pub struct Plant {
     /// V: circulation forces, +V b on a and -V a on b (symmetric); None when zero.
     pub circulation: Option<Square>,
     pub gyroscopic: Square,
-    /// P = Q diag(lambda) Q^T: the gyroscopic coupling integrated exactly (see the integrator).
-    pub gyroscopic_vectors: Square,
-    /// Q^T, so that Q x too runs along rows.
-    pub gyroscopic_vectors_t: Square,
-    pub gyroscopic_values: Vec<f64>,
+    /// The gyroscopic coupling's exact turns over the dynamic modes of a step ([`gyroscopic`]).
+    pub gyroscopic_turns: gyroscopic::GyroscopicTurns,
     pub imbalance: [Vec<f64>; 2],
     pub lateral_weight: Vec<f64>,
     /// Phi^T M 1_u: the modal inertia loads of a unit base acceleration.
@@ -203,6 +201,8 @@ pub struct State {
     /// joins the next step's first half turn (see [`integrator`]); [`integrator::velocities`]
     /// applies it where the velocities themselves are needed.
     pub pending_turn: f64,
+    /// The number of dynamic modes of the step the pending turn belongs to.
+    pub pending_dynamic: usize,
     pub angle: f64,
     pub speed: f64,
     /// Flux linkage of every magnet (Wb), same order as the current commands.
@@ -229,10 +229,6 @@ impl Plant {
     /// The plant of a validated machine with its modal model.
     pub fn new(machine: &Machine, model: &ModalModel, settings: Settings) -> Plant {
         let k = model.modes;
-        let gyro = model
-            .gyroscopic
-            .self_adjoint_eigen(faer::Side::Lower)
-            .expect("the eigen-decomposition of a small symmetric matrix converges");
         let support_return = Square::from_mat(&model.support_return);
         let mut coupling = Square::from_mat(&model.attraction);
         let geometric = Square::from_mat(&model.geometric);
@@ -294,9 +290,7 @@ impl Plant {
             coupling: coupling.symmetrized().nonzero(),
             circulation: Square::from_mat(&model.circulation).symmetrized().nonzero(),
             gyroscopic: Square::from_mat(&model.gyroscopic),
-            gyroscopic_vectors: Square::from_mat(&gyro.U().to_owned()),
-            gyroscopic_vectors_t: Square::from_mat(&gyro.U().to_owned()).transposed(),
-            gyroscopic_values: (0..k).map(|i| gyro.S()[i]).collect(),
+            gyroscopic_turns: gyroscopic::GyroscopicTurns::new(&model.gyroscopic, &model.omega, settings.max_step),
             imbalance: model.imbalance.clone(),
             lateral_weight: model.lateral_weight.clone(),
             participation: model.participation.clone(),
@@ -499,6 +493,7 @@ impl Plant {
             va: vec![0.0; k],
             vb: vec![0.0; k],
             pending_turn: 0.0,
+            pending_dynamic: 0,
             angle: 0.0,
             speed,
             flux,

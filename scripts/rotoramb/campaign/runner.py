@@ -117,6 +117,7 @@ class _Session:
         self.fmus = _ship_fmus(client, fmu_paths, is_local)
         self.report_ids = set(plan.report_case_ids())
         self.recorded = 0
+        self.killed_worker = False
         self.failed = 0
         self.compute_s = 0.0
 
@@ -208,14 +209,18 @@ class _Session:
             if os.getpgid(0) == os.getpid():
                 os.killpg(0, signal.SIGKILL)
             os.kill(os.getpid(), signal.SIGKILL)
-        if self.opts.interrupt_after is not None and self.recorded == self.opts.interrupt_after:
-            os.kill(os.getpid(), signal.SIGINT)
-        if self.opts.kill_worker_after is not None and self.recorded == self.opts.kill_worker_after:
+        # A worker is killed mid-case: at the first recorded case from `kill_worker_after` on at
+        # which one is busy (with fast cases both may be idle at a given record), before any
+        # interrupt of the same record.
+        if self.opts.kill_worker_after is not None and not self.killed_worker and self.recorded >= self.opts.kill_worker_after:
             busy = [w for w, keys in self.client.processing().items() if keys]
             if busy:
                 pid = self.client.run(os.getpid, workers=busy[:1])[busy[0]]
                 os.kill(pid, signal.SIGKILL)
+                self.killed_worker = True
                 print(f"campaign: killed worker {busy[0]} (pid {pid}, testing aid)", file=sys.stderr)
+        if self.opts.interrupt_after is not None and self.recorded == self.opts.interrupt_after:
+            os.kill(os.getpid(), signal.SIGINT)
 
 
 def _error_text(fut) -> str:
