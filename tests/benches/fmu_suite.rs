@@ -16,7 +16,6 @@
 
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::Causality;
-use fmi::traits::FmiImport;
 use integration_tests::{root, Fmu};
 use rotor_model::response::harmonic;
 use std::hint::black_box;
@@ -166,16 +165,7 @@ fn at_rated_speed(case: &Case, averaged: bool) -> Settings {
 }
 
 fn touchdowns(pair: &mut Pair, rotor: &Fmu) -> i64 {
-    let names: Vec<String> = rotor
-        .import
-        .model_description()
-        .model_variables
-        .variables
-        .iter()
-        .filter(|v| v.name.ends_with(".touchdowns"))
-        .map(|v| v.name.clone())
-        .collect();
-    let vrs: Vec<u32> = names.iter().map(|n| rotor.vr(n)).collect();
+    let vrs: Vec<u32> = rotor.prefixes(".touchdowns").iter().map(|r| rotor.vr(&format!("{r}.touchdowns"))).collect();
     let mut counts = vec![0; vrs.len()];
     pair.rotor.get_integer(&vrs, &mut counts).expect("fmi2GetInteger");
     counts.iter().map(|&c| c as i64).sum()
@@ -214,14 +204,7 @@ fn cosim_row(case: &Case, seconds: f64, averaged: bool) {
 
 /// Every radial AMB of a machine in the linear bearing mode, with damping `damping`.
 fn linear_bearings(rotor: &Fmu, damping: f64) -> Settings {
-    let names: Vec<String> = rotor
-        .import
-        .model_description()
-        .model_variables
-        .variables
-        .iter()
-        .filter_map(|v| v.name.strip_suffix(".linear").map(str::to_string))
-        .collect();
+    let names = rotor.prefixes(".linear");
     Settings {
         reals: names.iter().map(|b| (format!("{b}.d_linear"), damping)).collect(),
         flags: names.iter().map(|b| (format!("{b}.linear"), true)).collect(),

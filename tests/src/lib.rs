@@ -165,6 +165,12 @@ impl Fmu {
             .collect()
     }
 
+    /// The names of the variables ending in `suffix`, without it (`<b>` of every `<b>.linear`).
+    pub fn prefixes(&self, suffix: &str) -> Vec<String> {
+        let variables = &self.import.model_description().model_variables.variables;
+        variables.iter().filter_map(|v| v.name.strip_suffix(suffix).map(str::to_string)).collect()
+    }
+
     pub fn start_real(&self, name: &str) -> Option<f64> {
         match &self.import.model_description().model_variable_by_name(name).ok()?.elem {
             ScalarVariableElement::Real(r) => r.start,

@@ -65,7 +65,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, h
         if hold == Hold::Start {
             bank.load_state(s, inp);
         }
-        bank.hold_at(held_displacements(w, hold));
+        bank.coils.hold_at(held_displacements(w, hold));
         relax(&mut bank, p.settings.amplifier_bandwidth, duration, &relaxation);
         bank.store_forces(w);
         if hold == Hold::End {
@@ -78,7 +78,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, h
         if hold == Hold::Start {
             bank.load_state(s, inp);
         }
-        bank.hold_at(held_displacements(w, hold));
+        bank.coils.hold_at(held_displacements(w, hold));
         let ticks = advance_clocked(bank, s, inp, s.ticks[bank.bearings[0]], t0, t0 + duration);
         for &b in &bank.bearings {
             s.ticks[b] = ticks;
@@ -100,7 +100,7 @@ pub fn continuous_bank(p: &Plant) -> Option<ContinuousBank> {
         bank.add_bearing(p, b);
     }
     bank.pad();
-    (!bank.magnet.is_empty()).then_some(bank)
+    (!bank.coils.magnet.is_empty()).then_some(bank)
 }
 
 fn is_linear(p: &Plant, bearing: usize) -> bool {
@@ -212,24 +212,17 @@ fn advance_clocked(bank: &mut ClockedBank, s: &mut State, inp: &Inputs, mut tick
 #[derive(Clone, Debug, Default)]
 pub struct ClockedBank {
     period: f64,
-    /// The magnet of each lane, and the bearings of the bank.
-    magnet: Vec<usize>,
+    /// The bearings of the bank.
     bearings: Vec<usize>,
     /// Whether some amplifier of the bank delays its command.
     delayed: bool,
-    // Constants of each lane's magnet (see [`super::magnet::Magnet`]) and amplifier.
-    s: Vec<f64>,
-    s0: Vec<f64>,
-    inverse_l0_s: Vec<f64>,
-    resistance: Vec<f64>,
-    force_constant: Vec<f64>,
+    /// The magnets, and their coils held over the half step.
+    coils: CoilLanes,
+    // Constants of each lane's amplifier.
     u_max: Vec<f64>,
     dead_zone: Vec<f64>,
     r_fb: Vec<f64>,
-    // The coils held over the half step.
-    rate: Vec<f64>,
-    inverse_inductance: Vec<f64>,
-    force_coefficient: Vec<f64>,
+    // The flux updates over the half step.
     tick_decay: Vec<f64>,
     tick_gain: Vec<f64>,
     part_decay: Vec<f64>,
@@ -244,76 +237,54 @@ pub struct ClockedBank {
     twice_integral: Vec<f64>,
     /// The voltage of the latest interval (V).
     voltage: Vec<f64>,
-    /// The displacement towards each magnet over the half step (m).
-    held: Vec<f64>,
 }
 
 /// Lanes per vector register (AVX2: four f64).
 const REGISTER: usize = 4;
 
-impl ClockedBank {
-    /// Adds bearing `b`'s magnets.
-    fn add_bearing(&mut self, p: &Plant, b: usize) {
-        self.bearings.push(b);
-        for m in p.bearing_magnets(b) {
-            let (magnet, amp, _) = p.magnet(m);
-            let amp = amp.expect("a clocked bearing has amplifiers");
-            self.magnet.push(m);
-            self.delayed |= amp.delay_ticks > 0;
-            self.s.push(magnet.s);
-            self.s0.push(magnet.s0);
-            self.inverse_l0_s.push(1.0 / (magnet.l0 * magnet.s));
-            self.resistance.push(magnet.resistance);
-            self.force_constant.push(magnet.force_constant());
-            self.u_max.push(amp.u_max);
-            self.dead_zone.push(amp.dead_zone);
-            self.r_fb.push(amp.r_fb);
-        }
+/// The magnets of a bank as lanes: their constants (fixed per instance) and their coils held at
+/// the rotor's position over a half step, the lane form of [`super::magnet::Magnet`]'s
+/// `inductance` and `force`: L = L0 S / (S - y) and F = C (I / (S0 - y))^2 with I = Psi / L, each
+/// gap kept above [`super::magnet::MIN_GAP_FRACTION`] of its size.
+#[derive(Clone, Debug, Default)]
+struct CoilLanes {
+    /// The magnet of each lane.
+    magnet: Vec<usize>,
+    s: Vec<f64>,
+    s0: Vec<f64>,
+    inverse_l0_s: Vec<f64>,
+    resistance: Vec<f64>,
+    force_constant: Vec<f64>,
+    /// The displacement towards each magnet (m), 1 / L, F / Psi^2 and R / L over the half step.
+    held: Vec<f64>,
+    inverse_inductance: Vec<f64>,
+    force_coefficient: Vec<f64>,
+    rate: Vec<f64>,
+}
+
+impl CoilLanes {
+    fn push(&mut self, m: usize, magnet: &super::magnet::Magnet) {
+        self.magnet.push(m);
+        self.s.push(magnet.s);
+        self.s0.push(magnet.s0);
+        self.inverse_l0_s.push(1.0 / (magnet.l0 * magnet.s));
+        self.resistance.push(magnet.resistance);
+        self.force_constant.push(magnet.force_constant());
     }
 
-    /// Rounds the lanes up to whole registers with empty lanes (no voltage, no flux, any positive
-    /// gap and resistance so that their updates stay finite) and sizes the per-step arrays.
-    fn pad(&mut self) {
+    /// Rounds the lanes up to whole registers with empty lanes (no force, unit gaps, inductance
+    /// and resistance, so that their arithmetic stays finite); returns the lane count.
+    fn pad(&mut self) -> usize {
         let lanes = self.magnet.len().next_multiple_of(REGISTER);
-        for (v, empty) in [(&mut self.s, 1.0), (&mut self.s0, 1.0), (&mut self.inverse_l0_s, 1.0), (&mut self.resistance, 1.0), (&mut self.force_constant, 0.0), (&mut self.u_max, 0.0), (&mut self.dead_zone, 0.0), (&mut self.r_fb, 0.0)] {
+        let constants = [(&mut self.s, 1.0), (&mut self.s0, 1.0), (&mut self.inverse_l0_s, 1.0), (&mut self.resistance, 1.0), (&mut self.force_constant, 0.0)];
+        let held = [(&mut self.held, 0.0), (&mut self.inverse_inductance, 1.0), (&mut self.force_coefficient, 0.0), (&mut self.rate, 1.0)];
+        for (v, empty) in constants.into_iter().chain(held) {
             v.resize(lanes, empty);
         }
-        self.rate.resize(lanes, 1.0);
-        for v in [
-            &mut self.inverse_inductance,
-            &mut self.force_coefficient,
-            &mut self.tick_decay,
-            &mut self.tick_gain,
-            &mut self.part_decay,
-            &mut self.part_gain,
-            &mut self.flux,
-            &mut self.level,
-            &mut self.last_error,
-            &mut self.command,
-            &mut self.square,
-            &mut self.twice_integral,
-            &mut self.voltage,
-            &mut self.held,
-        ] {
-            v.resize(lanes, 0.0);
-        }
+        lanes
     }
 
-    /// The bank's magnets at their state now.
-    fn load_state(&mut self, s: &State, inp: &Inputs) {
-        let n = self.magnet.len();
-        let (flux, level, last_error, command) = (&mut self.flux[..n], &mut self.level[..n], &mut self.last_error[..n], &mut self.command[..n]);
-        for (k, &m) in self.magnet.iter().enumerate() {
-            flux[k] = s.flux[m];
-            level[k] = s.level[m].sign();
-            last_error[k] = s.last_error[m];
-            command[k] = inp.current_command[m];
-        }
-    }
-
-    /// The coils held with the rotor displaced by `y` towards each magnet (the inductance
-    /// L = L0 S / (S - y) and the force F = C (I / (S0 - y))^2 with I = Psi / L, each gap kept
-    /// above [`super::magnet::MIN_GAP_FRACTION`] of its size).
+    /// The coils held with the rotor displaced by `y` towards each magnet.
     fn hold_at(&mut self, y: &[f64]) {
         let n = self.magnet.len();
         let held = &mut self.held[..n];
@@ -330,11 +301,63 @@ impl ClockedBank {
             rate[k] = resistance[k] * inverse_inductance[k];
         }
     }
+}
+
+impl ClockedBank {
+    /// Adds bearing `b`'s magnets.
+    fn add_bearing(&mut self, p: &Plant, b: usize) {
+        self.bearings.push(b);
+        for m in p.bearing_magnets(b) {
+            let (magnet, amp, _) = p.magnet(m);
+            let amp = amp.expect("a clocked bearing has amplifiers");
+            self.coils.push(m, magnet);
+            self.delayed |= amp.delay_ticks > 0;
+            self.u_max.push(amp.u_max);
+            self.dead_zone.push(amp.dead_zone);
+            self.r_fb.push(amp.r_fb);
+        }
+    }
+
+    /// Rounds the lanes up to whole registers with empty lanes (no voltage, no flux) and sizes
+    /// the per-step arrays.
+    fn pad(&mut self) {
+        let lanes = self.coils.pad();
+        for v in [
+            &mut self.u_max,
+            &mut self.dead_zone,
+            &mut self.r_fb,
+            &mut self.tick_decay,
+            &mut self.tick_gain,
+            &mut self.part_decay,
+            &mut self.part_gain,
+            &mut self.flux,
+            &mut self.level,
+            &mut self.last_error,
+            &mut self.command,
+            &mut self.square,
+            &mut self.twice_integral,
+            &mut self.voltage,
+        ] {
+            v.resize(lanes, 0.0);
+        }
+    }
+
+    /// The bank's magnets at their state now.
+    fn load_state(&mut self, s: &State, inp: &Inputs) {
+        let n = self.coils.magnet.len();
+        let (flux, level, last_error, command) = (&mut self.flux[..n], &mut self.level[..n], &mut self.last_error[..n], &mut self.command[..n]);
+        for (k, &m) in self.coils.magnet.iter().enumerate() {
+            flux[k] = s.flux[m];
+            level[k] = s.level[m].sign();
+            last_error[k] = s.last_error[m];
+            command[k] = inp.current_command[m];
+        }
+    }
 
     /// The whole tick's flux update of every lane, and the running integrals cleared.
     #[inline(always)]
     fn prepare_ticks(&mut self) {
-        flux_updates(&self.rate, self.period, &mut self.tick_decay, &mut self.tick_gain);
+        flux_updates(&self.coils.rate, self.period, &mut self.tick_decay, &mut self.tick_gain);
         for k in 0..self.flux.len() {
             self.square[k] = self.flux[k] * self.flux[k];
             self.twice_integral[k] = 0.0;
@@ -350,13 +373,13 @@ impl ClockedBank {
     /// The voltages held over dt (a part of a tick).
     #[inline(always)]
     fn hold(&mut self, dt: f64) {
-        flux_updates(&self.rate, dt, &mut self.part_decay, &mut self.part_gain);
+        flux_updates(&self.coils.rate, dt, &mut self.part_decay, &mut self.part_gain);
         hold_with(&mut self.flux, &mut self.square, &mut self.twice_integral, &mut self.voltage, &self.level, &self.u_max, &self.part_decay, &self.part_gain, dt);
     }
 
     /// The commands as the amplifiers see them at tick `tick` (each delayed by its own ticks).
     fn delay_commands(&mut self, s: &mut State, inp: &Inputs, tick: u64) {
-        for (k, &m) in self.magnet.iter().enumerate() {
+        for (k, &m) in self.coils.magnet.iter().enumerate() {
             self.command[k] = delayed_command(&mut s.delayed[m], inp.current_command[m], tick);
         }
     }
@@ -365,7 +388,7 @@ impl ClockedBank {
     #[inline(always)]
     fn switch(&mut self) {
         let n = self.flux.len();
-        let (flux, inverse_inductance, command, r_fb, dead_zone) = (&self.flux[..n], &self.inverse_inductance[..n], &self.command[..n], &self.r_fb[..n], &self.dead_zone[..n]);
+        let (flux, inverse_inductance, command, r_fb, dead_zone) = (&self.flux[..n], &self.coils.inverse_inductance[..n], &self.command[..n], &self.r_fb[..n], &self.dead_zone[..n]);
         let (level, last_error) = (&mut self.level[..n], &mut self.last_error[..n]);
         for k in 0..n {
             let e = r_fb[k] * (flux[k] * inverse_inductance[k] - command[k]);
@@ -376,10 +399,10 @@ impl ClockedBank {
 
     /// Each magnet's mean force over `duration` and its voltage over the last interval.
     fn store_forces(&self, duration: f64, w: &mut Work) {
-        let n = self.magnet.len();
-        let (force_coefficient, twice_integral, voltage) = (&self.force_coefficient[..n], &self.twice_integral[..n], &self.voltage[..n]);
+        let n = self.coils.magnet.len();
+        let (force_coefficient, twice_integral, voltage) = (&self.coils.force_coefficient[..n], &self.twice_integral[..n], &self.voltage[..n]);
         let half_over_duration = 0.5 / duration;
-        for (k, &m) in self.magnet.iter().enumerate() {
+        for (k, &m) in self.coils.magnet.iter().enumerate() {
             w.mean_magnet_force[m] = force_coefficient[k] * twice_integral[k] * half_over_duration;
             w.voltage[m] = voltage[k];
         }
@@ -387,9 +410,9 @@ impl ClockedBank {
 
     /// Back into the state: flux, level, last error.
     fn store_state(&self, s: &mut State) {
-        let n = self.magnet.len();
+        let n = self.coils.magnet.len();
         let (flux, level, last_error) = (&self.flux[..n], &self.level[..n], &self.last_error[..n]);
-        for (k, &m) in self.magnet.iter().enumerate() {
+        for (k, &m) in self.coils.magnet.iter().enumerate() {
             s.flux[m] = flux[k];
             s.level[m] = Level::from_sign(level[k]);
             s.last_error[m] = last_error[k];
@@ -497,20 +520,13 @@ impl Relaxation {
 /// applies +/-Umax (the flux then changes at the coil's slow R / L: mean force trapezoidal).
 #[derive(Clone, Debug, Default)]
 pub struct ContinuousBank {
-    magnet: Vec<usize>,
-    // Constants of each lane's magnet and amplifier (no amplifier: an infinite limit).
-    s: Vec<f64>,
-    s0: Vec<f64>,
-    l0_s: Vec<f64>,
-    inverse_l0_s: Vec<f64>,
-    resistance: Vec<f64>,
-    force_constant: Vec<f64>,
+    /// The magnets, and their coils held over the half step.
+    coils: CoilLanes,
+    /// Each lane's voltage limit (no amplifier: an infinite limit).
     u_max: Vec<f64>,
     // Per half step.
     flux: Vec<f64>,
     command: Vec<f64>,
-    held: Vec<f64>,
-    rate: Vec<f64>,
     decay: Vec<f64>,
     gain: Vec<f64>,
     voltage: Vec<f64>,
@@ -521,46 +537,31 @@ impl ContinuousBank {
     fn add_bearing(&mut self, p: &Plant, b: usize) {
         for m in p.bearing_magnets(b) {
             let (magnet, amp, _) = p.magnet(m);
-            self.magnet.push(m);
-            self.s.push(magnet.s);
-            self.s0.push(magnet.s0);
-            self.l0_s.push(magnet.l0 * magnet.s);
-            self.inverse_l0_s.push(1.0 / (magnet.l0 * magnet.s));
-            self.resistance.push(magnet.resistance);
-            self.force_constant.push(magnet.force_constant());
+            self.coils.push(m, magnet);
             self.u_max.push(amp.map_or(f64::INFINITY, |a| a.u_max));
         }
     }
 
     /// Whole vector registers, with empty lanes (no flux, no command, no force).
     fn pad(&mut self) {
-        let lanes = self.magnet.len().next_multiple_of(REGISTER);
-        for (v, empty) in [(&mut self.s, 1.0), (&mut self.s0, 1.0), (&mut self.l0_s, 1.0), (&mut self.inverse_l0_s, 1.0), (&mut self.resistance, 1.0), (&mut self.force_constant, 0.0), (&mut self.u_max, f64::INFINITY)] {
-            v.resize(lanes, empty);
-        }
-        for v in [&mut self.flux, &mut self.command, &mut self.held, &mut self.rate, &mut self.decay, &mut self.gain, &mut self.voltage, &mut self.mean_force] {
+        let lanes = self.coils.pad();
+        self.u_max.resize(lanes, f64::INFINITY);
+        for v in [&mut self.flux, &mut self.command, &mut self.decay, &mut self.gain, &mut self.voltage, &mut self.mean_force] {
             v.resize(lanes, 0.0);
         }
     }
 
     /// The lanes' flux and command now.
     fn load_state(&mut self, s: &State, inp: &Inputs) {
-        for (k, &m) in self.magnet.iter().enumerate() {
+        for (k, &m) in self.coils.magnet.iter().enumerate() {
             self.flux[k] = s.flux[m];
             self.command[k] = inp.current_command[m];
         }
     }
 
-    /// The rotor displaced by `y` towards each magnet.
-    fn hold_at(&mut self, y: &[f64]) {
-        for (k, &m) in self.magnet.iter().enumerate() {
-            self.held[k] = y[m];
-        }
-    }
-
     /// Each magnet's voltage and mean force.
     fn store_forces(&self, w: &mut Work) {
-        for (k, &m) in self.magnet.iter().enumerate() {
+        for (k, &m) in self.coils.magnet.iter().enumerate() {
             w.voltage[m] = self.voltage[k];
             w.mean_magnet_force[m] = self.mean_force[k];
         }
@@ -568,33 +569,26 @@ impl ContinuousBank {
 
     /// Back into the state: the flux.
     fn store_state(&self, s: &mut State) {
-        for (k, &m) in self.magnet.iter().enumerate() {
+        for (k, &m) in self.coils.magnet.iter().enumerate() {
             s.flux[m] = self.flux[k];
         }
     }
 }
 
 
-/// The continuous bank's flux, voltage and mean force over dt (the gaps and forces as in
-/// [`ClockedBank::hold_at`]; the voltage R I + L w_bw (I_cc - I) within +/-Umax), in vector lanes
-/// without branches (compiled also for AVX2, chosen at run time, with the same arithmetic).
+/// The continuous bank's flux, voltage and mean force over dt with its coils held (the voltage
+/// R I + L w_bw (I_cc - I) within +/-Umax), in vector lanes without branches (compiled also for
+/// AVX2, chosen at run time, with the same arithmetic).
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn relax(bank: &mut ContinuousBank, bandwidth: f64, dt: f64, r: &Relaxation) {
     let n = bank.flux.len();
-    let ContinuousBank { s, s0, l0_s, inverse_l0_s, resistance, force_constant, u_max, flux, command, held, rate, decay, gain, voltage, mean_force, .. } = bank;
-    let (s, s0, l0_s, inverse_l0_s, resistance, force_constant, u_max) = (&s[..n], &s0[..n], &l0_s[..n], &inverse_l0_s[..n], &resistance[..n], &force_constant[..n], &u_max[..n]);
-    let (flux, command, held, rate, voltage, mean_force) = (&mut flux[..n], &command[..n], &held[..n], &mut rate[..n], &mut voltage[..n], &mut mean_force[..n]);
-    let gap_of = |k: usize| least_gap(s[k] - held[k], s[k]);
+    let ContinuousBank { coils, u_max, flux, command, decay, gain, voltage, mean_force, .. } = bank;
+    flux_updates(&coils.rate, dt, decay, gain);
+    let (resistance, inverse_inductance, force_coefficient) = (&coils.resistance[..n], &coils.inverse_inductance[..n], &coils.force_coefficient[..n]);
+    let (u_max, flux, command, voltage, mean_force, decay, gain) = (&u_max[..n], &mut flux[..n], &command[..n], &mut voltage[..n], &mut mean_force[..n], &decay[..n], &gain[..n]);
     for k in 0..n {
-        rate[k] = resistance[k] * gap_of(k) * inverse_l0_s[k];
-    }
-    flux_updates(rate, dt, decay, gain);
-    let (decay, gain) = (&decay[..n], &gain[..n]);
-    for k in 0..n {
-        let gap = gap_of(k);
-        let gap0 = least_gap(s0[k] - held[k], s0[k]);
-        let (inductance, inverse_inductance) = (l0_s[k] / gap, gap * inverse_l0_s[k]);
-        let force_coefficient = force_constant[k] * (inverse_inductance * inverse_inductance) / (gap0 * gap0);
+        let (inverse_inductance, force_coefficient) = (inverse_inductance[k], force_coefficient[k]);
+        let inductance = 1.0 / inverse_inductance;
         let before = flux[k];
         let current = before * inverse_inductance;
         let limit = u_max[k];
@@ -629,11 +623,8 @@ fn delayed_command(ring: &mut [f64], command: f64, tick: u64) -> f64 {
 /// channel cached for the step length.
 pub fn advance_sensors(p: &Plant, s: &mut State, dt: f64, w: &mut Work) {
     if w.sensor_step != dt {
-        let n = 2 * p.radial.len();
-        for c in 0..p.channel_count() {
-            let lag = if c < n { p.sensors[c / 2].lag } else { p.axial[c - n].sensor_lag };
-            w.sensor_lag[c] = lag;
-            w.sensor_decay[c] = if lag > 0.0 { decay(dt / lag) } else { 0.0 };
+        for (d, &lag) in w.sensor_decay.iter_mut().zip(&w.sensor_lag) {
+            *d = if lag > 0.0 { decay(dt / lag) } else { 0.0 };
         }
         w.sensor_step = dt;
     }
@@ -648,6 +639,28 @@ pub fn advance_sensors(p: &Plant, s: &mut State, dt: f64, w: &mut Work) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn held_coil_lanes_follow_the_magnet_formulas() {
+        // The lane form of Magnet::inductance and Magnet::force, gaps clamped at the limit too.
+        let magnet = super::super::magnet::Magnet { g_m: 0.9, l0: 0.02, s: 0.3e-3, s0: 0.28e-3, resistance: 2.0 };
+        let y = [-0.1e-3, 0.0, 0.15e-3, 0.2999e-3, 0.5e-3];
+        let mut lanes = CoilLanes::default();
+        for m in 0..y.len() {
+            lanes.push(m, &magnet);
+        }
+        assert_eq!(lanes.pad(), 8);
+        lanes.hold_at(&y);
+        for (k, &y) in y.iter().enumerate() {
+            let inductance = magnet.inductance(y);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs();
+            assert!(close(lanes.inverse_inductance[k], 1.0 / inductance), "1 / L at y = {y}");
+            assert!(close(lanes.rate[k], magnet.resistance / inductance), "R / L at y = {y}");
+            // F for a flux Psi: the current Psi / L in the magnet's force law.
+            let flux = 0.013;
+            assert!(close(lanes.force_coefficient[k] * flux * flux, magnet.force(flux / inductance, y)), "F at y = {y}");
+        }
+    }
 
     #[test]
     fn relaxation_gives_the_exact_mean_square_of_the_flux() {

@@ -56,7 +56,8 @@ pub struct Work {
     pub(super) magnet_end: Vec<f64>,
     pub(super) sensor_start: Vec<f64>,
     pub(super) sensor_end: Vec<f64>,
-    /// Each sensor channel's lag T1 and exp(-h / T1) for the step length `sensor_step`.
+    /// Each sensor channel's lag T1 (fixed per instance, set in [`Work::prepare`]) and
+    /// exp(-h / T1) for the step length `sensor_step`.
     pub(super) sensor_lag: Vec<f64>,
     pub(super) sensor_decay: Vec<f64>,
     pub(super) sensor_step: f64,
@@ -153,6 +154,9 @@ impl Work {
     pub fn prepare(&mut self, p: &Plant) {
         self.flow_cache.clear();
         self.flow_cache.resize_with(p.flows.len(), || [FlowCache::with_modes(p.modes), FlowCache::with_modes(p.modes)]);
+        let n = 2 * p.radial.len();
+        self.sensor_lag = (0..p.channel_count()).map(|c| if c < n { p.sensors[c / 2].lag } else { p.axial[c - n].sensor_lag }).collect();
+        self.sensor_step = f64::NAN;
         self.banks = super::coils::clocked_banks(p);
         self.continuous = super::coils::continuous_bank(p);
         for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
