@@ -19,7 +19,7 @@ use fmi_slave::bytes::{ByteReader, ByteWriter};
 use fmi_slave::model_description::ModelDescription;
 use fmi_slave::{CoSimModel, LogSink, Refused, Status, StepOutcome};
 use machine::{ConnectionKind, Machine};
-use plant::integrator::{advance, evaluate, SpeedRamp, Work};
+use plant::integrator::{advance, evaluate, outputs_now, SpeedRamp, Work};
 use plant::{BearingLaw, Inputs, Plant, Settings, Tunables};
 use rotor_model::ModalModel;
 use state::{Config, RotorState};
@@ -91,6 +91,7 @@ impl RotorFmu {
 
     /// The evolving plant state, for setting initial conditions from Rust (after [`RotorFmu::initialize`]).
     pub fn plant_state_mut(&mut self) -> &mut plant::State {
+        self.state.work.state_changed();
         &mut self.state.plant
     }
 
@@ -155,7 +156,7 @@ impl RotorFmu {
     /// Re-evaluates the forces and voltages the outputs report (after changing the state from Rust).
     pub fn refresh_outputs(&mut self) {
         let s = &mut self.state;
-        evaluate(&self.plant, &mut s.plant, &s.inputs, &s.tunables, None, &mut s.work);
+        evaluate(&self.plant, &mut s.plant, &s.inputs, &s.tunables, &mut s.work);
     }
 
     /// Advances from `current_time` by `step_size` (fmi2DoStep without the logger); returns the
@@ -226,6 +227,7 @@ impl RotorFmu {
     fn set_parameter(&mut self, var: Var, value: f64) -> Result<(), String> {
         let initialized = self.initialized();
         self.state.set_parameter(var, value, initialized, &self.plant)?;
+        self.state.work.outputs_due = true;
         if initialized && matches!(var, Var::AxisFailTime(_)) {
             self.reschedule_axis_failures();
         }
@@ -372,6 +374,9 @@ impl CoSimModel for RotorFmu {
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
         if !self.initialized() {
             self.prepare_outputs(vrs)?;
+        } else if self.state.work.outputs_due && vrs.iter().any(|&vr| self.var(vr).is_ok_and(Var::is_evaluated_when_read)) {
+            let s = &mut self.state;
+            outputs_now(&self.plant, &s.plant, &s.tunables, &mut s.work);
         }
         for (&vr, slot) in vrs.iter().zip(out) {
             match self.vars.get(vr as usize).and_then(|&var| self.real(var)) {

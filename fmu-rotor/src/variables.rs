@@ -64,6 +64,14 @@ pub enum Var {
     SensorStuckTime(usize),
 }
 
+impl Var {
+    /// Whether the output is one that [`crate::plant::integrator::outputs_now`] evaluates when it
+    /// is read at a communication point (the step does not leave it behind).
+    pub fn is_evaluated_when_read(self) -> bool {
+        matches!(self, Var::AxisForce(_) | Var::MagnetCurrent(_) | Var::AxialForce(_) | Var::ContactForce(_))
+    }
+}
+
 /// Default internal step limit (s).
 pub const DEFAULT_MAX_STEP: f64 = 1e-4;
 

@@ -60,18 +60,21 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, hold: Hold, w: &mut Work) {
     // The lanes hold the coils' state from the first half step's start to the second's end (nothing
     // reads the flux in between).
-    if let Some(mut bank) = w.continuous.take() {
+    let held = match hold {
+        Hold::Start => &w.magnet_start,
+        Hold::End => &w.magnet_end,
+    };
+    if let Some(bank) = w.continuous.as_mut() {
         let relaxation = w.relaxation.of(p.settings.amplifier_bandwidth, duration);
         if hold == Hold::Start {
             bank.load_state(s, inp);
         }
-        bank.coils.hold_at(held_displacements(w, hold));
-        relax(&mut bank, p.settings.amplifier_bandwidth, duration, &relaxation);
-        bank.store_forces(w);
+        bank.coils.hold_at(held);
+        relax(bank, p.settings.amplifier_bandwidth, duration, &relaxation);
+        bank.store_forces(&mut w.voltage, &mut w.mean_magnet_force);
         if hold == Hold::End {
             bank.store_state(s);
         }
-        w.continuous = Some(bank);
     }
     let mut banks = std::mem::take(&mut w.banks);
     for bank in &mut banks {
@@ -286,20 +289,36 @@ impl CoilLanes {
 
     /// The coils held with the rotor displaced by `y` towards each magnet.
     fn hold_at(&mut self, y: &[f64]) {
+        for (held, &m) in self.held.iter_mut().zip(&self.magnet) {
+            *held = y[m];
+        }
         let n = self.magnet.len();
-        let held = &mut self.held[..n];
-        for (k, &m) in self.magnet.iter().enumerate() {
-            held[k] = y[m];
-        }
-        let (gap_size, gap0_size, inverse_l0_s, resistance, force_constant) = (&self.s[..n], &self.s0[..n], &self.inverse_l0_s[..n], &self.resistance[..n], &self.force_constant[..n]);
-        let (inverse_inductance, force_coefficient, rate) = (&mut self.inverse_inductance[..n], &mut self.force_coefficient[..n], &mut self.rate[..n]);
-        for k in 0..n {
-            let gap = least_gap(gap_size[k] - held[k], gap_size[k]);
-            let gap0 = least_gap(gap0_size[k] - held[k], gap0_size[k]);
-            inverse_inductance[k] = gap * inverse_l0_s[k];
-            force_coefficient[k] = force_constant[k] * (inverse_inductance[k] * inverse_inductance[k]) / (gap0 * gap0);
-            rate[k] = resistance[k] * inverse_inductance[k];
-        }
+        hold_lanes(
+            &self.held[..n],
+            [&self.s[..n], &self.s0[..n], &self.inverse_l0_s[..n], &self.resistance[..n], &self.force_constant[..n]],
+            &mut self.inverse_inductance[..n],
+            &mut self.force_coefficient[..n],
+            &mut self.rate[..n],
+        );
+    }
+}
+
+/// The held coils' 1 / L = (S - y) / (L0 S), F / Psi^2 = C (1 / L)^2 / (S0 - y)^2 and R / L from
+/// the magnets' constants (S, S0, 1 / (L0 S), R, C), lane by lane (compiled also for AVX2, chosen
+/// at run time, with the same arithmetic; slices as arguments, so that the compiler knows they do
+/// not overlap).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn hold_lanes(held: &[f64], [gap_size, gap0_size, inverse_l0_s, resistance, force_constant]: [&[f64]; 5], inverse_inductance: &mut [f64], force_coefficient: &mut [f64], rate: &mut [f64]) {
+    let n = held.len();
+    let (gap_size, gap0_size, inverse_l0_s, resistance, force_constant) = (&gap_size[..n], &gap0_size[..n], &inverse_l0_s[..n], &resistance[..n], &force_constant[..n]);
+    let (inverse_inductance, force_coefficient, rate) = (&mut inverse_inductance[..n], &mut force_coefficient[..n], &mut rate[..n]);
+    for k in 0..n {
+        let gap = least_gap(gap_size[k] - held[k], gap_size[k]);
+        let gap0 = least_gap(gap0_size[k] - held[k], gap0_size[k]);
+        let inverse = gap * inverse_l0_s[k];
+        inverse_inductance[k] = inverse;
+        force_coefficient[k] = force_constant[k] * (inverse * inverse) / (gap0 * gap0);
+        rate[k] = resistance[k] * inverse;
     }
 }
 
@@ -560,10 +579,10 @@ impl ContinuousBank {
     }
 
     /// Each magnet's voltage and mean force.
-    fn store_forces(&self, w: &mut Work) {
+    fn store_forces(&self, voltage: &mut [f64], mean_force: &mut [f64]) {
         for (k, &m) in self.coils.magnet.iter().enumerate() {
-            w.voltage[m] = self.voltage[k];
-            w.mean_magnet_force[m] = self.mean_force[k];
+            voltage[m] = self.voltage[k];
+            mean_force[m] = self.mean_force[k];
         }
     }
 
@@ -577,15 +596,24 @@ impl ContinuousBank {
 
 
 /// The continuous bank's flux, voltage and mean force over dt with its coils held (the voltage
-/// R I + L w_bw (I_cc - I) within +/-Umax), in vector lanes without branches (compiled also for
-/// AVX2, chosen at run time, with the same arithmetic).
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+/// R I + L w_bw (I_cc - I) within +/-Umax).
 fn relax(bank: &mut ContinuousBank, bandwidth: f64, dt: f64, r: &Relaxation) {
-    let n = bank.flux.len();
-    let ContinuousBank { coils, u_max, flux, command, decay, gain, voltage, mean_force, .. } = bank;
-    flux_updates(&coils.rate, dt, decay, gain);
-    let (resistance, inverse_inductance, force_coefficient) = (&coils.resistance[..n], &coils.inverse_inductance[..n], &coils.force_coefficient[..n]);
-    let (u_max, flux, command, voltage, mean_force, decay, gain) = (&u_max[..n], &mut flux[..n], &command[..n], &mut voltage[..n], &mut mean_force[..n], &decay[..n], &gain[..n]);
+    let ContinuousBank { coils, u_max, flux, command, decay, gain, voltage, mean_force } = bank;
+    let held = [&coils.resistance[..], &coils.inverse_inductance, &coils.force_coefficient, u_max, command];
+    relax_lanes(held, (&coils.rate, dt), [decay, gain], flux, voltage, mean_force, bandwidth, r);
+}
+
+/// [`relax`] lane by lane without branches, from each lane's R, 1 / L, F / Psi^2, Umax and
+/// command, with the held-voltage flux update over dt from R / L (compiled also for AVX2, chosen
+/// at run time, with the same arithmetic; slices as arguments, so that the compiler knows they do
+/// not overlap).
+#[allow(clippy::too_many_arguments)]
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn relax_lanes(held: [&[f64]; 5], (rate, dt): (&[f64], f64), [decay, gain]: [&mut [f64]; 2], flux: &mut [f64], voltage: &mut [f64], mean_force: &mut [f64], bandwidth: f64, r: &Relaxation) {
+    flux_updates(rate, dt, decay, gain);
+    let n = flux.len();
+    let [resistance, inverse_inductance, force_coefficient, u_max, command] = held.map(|lanes| &lanes[..n]);
+    let (decay, gain, voltage, mean_force) = (&decay[..n], &gain[..n], &mut voltage[..n], &mut mean_force[..n]);
     for k in 0..n {
         let (inverse_inductance, force_coefficient) = (inverse_inductance[k], force_coefficient[k]);
         let inductance = 1.0 / inverse_inductance;

@@ -66,8 +66,9 @@ pub struct Work {
     section_end: [Vec<f64>; 2],
     /// The radial bearings' force remainders F + s_b y along y and z (N).
     remainder: [Vec<f64>; 2],
-    /// Each retainer's position and velocity (y, z) before a step.
-    retainer_motion: [Vec<f64>; 4],
+    /// Whether the end buffers (`magnet_end`, `sensor_end`, `section_end`) hold the positions of
+    /// the state now: then they are the next step's start too.
+    end_recorded: bool,
     /// The coupling forces (E - G) a and (E - G) b, and the positions they were computed at (they
     /// hold from one step's end to the next step's start, where the rotor has not moved).
     coupling_at: [Vec<f64>; 2],
@@ -83,6 +84,13 @@ pub struct Work {
     dynamic_for: (f64, usize),
     gyro_sin: Vec<f64>,
     gyro_cos: Vec<f64>,
+    /// Whether the outputs of a communication point that a step does not leave behind (coil
+    /// currents, bearing, contact and axial forces) are still to be evaluated for the state now:
+    /// [`outputs_now`] evaluates them when one is read.
+    pub outputs_due: bool,
+    /// The modal velocities at a communication point, the pending half turn applied (for
+    /// [`outputs_now`], which leaves the state as it is).
+    velocity_now: [Vec<f64>; 2],
     /// Coil current of every magnet (A) and the voltage applied in the last kick (V).
     pub current: Vec<f64>,
     pub voltage: Vec<f64>,
@@ -130,7 +138,7 @@ impl Work {
             sensor_step: f64::NAN,
             section_start: [Vec::new(), Vec::new()],
             section_end: [Vec::new(), Vec::new()],
-            retainer_motion: Default::default(),
+            end_recorded: false,
             remainder: [vec![0.0; radial_force.len() / 2], vec![0.0; radial_force.len() / 2]],
             coupling_at: [vec![f64::NAN; modes], vec![f64::NAN; modes]],
             coupling_force: [vec![0.0; modes], vec![0.0; modes]],
@@ -140,6 +148,8 @@ impl Work {
             dynamic_for: (f64::NAN, 0),
             gyro_sin: vec![0.0; modes],
             gyro_cos: vec![0.0; modes],
+            outputs_due: true,
+            velocity_now: [vec![0.0; modes], vec![0.0; modes]],
             current,
             voltage,
             radial_force,
@@ -162,9 +172,8 @@ impl Work {
         for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
             v.resize(p.section_columns(), 0.0);
         }
-        for v in &mut self.retainer_motion {
-            v.resize(p.retainer_columns(), 0.0);
-        }
+        self.end_recorded = false;
+        self.outputs_due = true;
     }
 
     /// The step length h, or the last step's if h differs from it by round-off only: a master's
@@ -187,6 +196,12 @@ impl Work {
             self.dynamic_for = (h, p.gyroscopic_turns.dynamic_modes(h));
         }
         self.dynamic_for.1
+    }
+
+    /// After the state was changed from outside the integrator: nothing recorded of it holds.
+    pub fn state_changed(&mut self) {
+        self.end_recorded = false;
+        self.outputs_due = true;
     }
 
     pub fn new(p: &Plant) -> Work {
@@ -231,10 +246,31 @@ pub struct StepFailure {
 }
 
 /// Evaluates the forces of the current state into `w` (for the outputs before the first step).
-pub fn evaluate(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, w: &mut Work) {
-    record_displacements(p, s, false, w);
-    bearing_forces(p, s, inp, tun, ramp, Evaluation::now(p, s), w);
+pub fn evaluate(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, w: &mut Work) {
+    outputs_now(p, s, tun, w);
+    note_contacts(s, &w.contact);
     coils_and_sensors_outputs(p, s, inp, w);
+}
+
+/// The outputs of a communication point that a step does not leave behind, from the state now:
+/// each coil's current from its flux, each radial axis's net force (magnets from those currents,
+/// or the linear bearing's law), the retainer contacts and the axial forces. The state is left as
+/// it is (the velocities with the pending half turn go to scratch space), so that when and whether
+/// a master reads these outputs does not change the run.
+pub fn outputs_now(p: &Plant, s: &State, tun: &Tunables, w: &mut Work) {
+    record_displacements(p, s, false, w);
+    let [mut va, mut vb] = std::mem::take(&mut w.velocity_now);
+    if needs_velocities(p, Hold::End, w) {
+        va.copy_from_slice(&s.va);
+        vb.copy_from_slice(&s.vb);
+        turn_velocities(p, s.pending_dynamic, s.pending_turn, [&mut va, &mut vb], w);
+    }
+    let e = Evaluation::now(p, s);
+    radial_bearing_forces(p, &s.flux, [&va, &vb], tun, e, w);
+    retainer_contacts(p, s.speed, [&va, &vb], e.at, w);
+    axial_forces(p, s, e.magnets, w);
+    w.velocity_now = [va, vb];
+    w.outputs_due = false;
 }
 
 /// The voltages the amplifiers apply now (without advancing the coils).
@@ -248,7 +284,6 @@ fn coils_and_sensors_outputs(p: &Plant, s: &State, inp: &Inputs, w: &mut Work) {
 /// Advances the state to `t_end`.
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, t_end: f64, w: &mut Work) -> Result<(), StepFailure> {
     let tolerance = 1e-9 * (t_end - s.time).abs().max(1e-12);
-    let mut stepped = false;
     while s.time < t_end - tolerance {
         // Equal steps over the span to the communication point or to the next axis failure
         // (which changes the linear flow), all of the same length so that the flows' factors
@@ -262,9 +297,11 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
         let h = w.steady_step(span / steps as f64, span_end);
         for _ in 0..steps {
             let parts = contact_refinement(p, s, h, w);
-            for _ in 0..parts {
+            for part in 0..parts {
+                if part > 0 {
+                    record_start(p, s, w);
+                }
                 step(p, s, inp, tun, ramp, h / parts as f64, w);
-                stepped = true;
                 check_state(p, s, w)?;
             }
         }
@@ -272,12 +309,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
     }
     s.time = t_end;
     apply_sensor_faults(p, s, tun);
-    // The outputs (currents, forces, contacts) at the communication point itself, where the
-    // rotor is where the last step recorded it (if this call took a step).
-    if !stepped {
-        record_displacements(p, s, false, w);
-    }
-    bearing_forces(p, s, inp, tun, ramp, Evaluation::now(p, s), w);
+    w.outputs_due = true;
     Ok(())
 }
 
@@ -287,27 +319,44 @@ const CONTACT_STEP: f64 = 0.02;
 
 /// How many parts a step of length h is split into: more than one while a retainer is in contact
 /// or could be reached within two steps at the current speed, so that omega_c h <= CONTACT_STEP
-/// with the contact frequency omega_c = sqrt(C sum_k h_k^2 / m0) of that retainer.
+/// with the contact frequency omega_c = sqrt(C sum_k h_k^2 / m0) of that retainer. Records the
+/// start positions, from which the retainers' positions are read; a retainer's speed is computed
+/// only where its bound |h| |v| could reach the gap.
 fn contact_refinement(p: &Plant, s: &State, h: f64, w: &mut Work) -> usize {
+    record_start(p, s, w);
     if p.retainers.is_empty() {
         return 1;
     }
-    let columns = p.retainer_columns();
-    let [uy, uz, vy, vz] = &mut w.retainer_motion;
-    for v in [&mut *uy, &mut *uz, &mut *vy, &mut *vz] {
-        v.fill(0.0);
-    }
-    super::dense::add_transposed_products(&p.retainer_rows_t, columns, [1.0, 1.0], [&s.a, &s.b], [uy, uz]);
-    super::dense::add_transposed_products(&p.retainer_rows_t, columns, [1.0, 1.0], [&s.va, &s.vb], [vy, vz]);
+    let first = 2 * p.radial.len();
+    let [y, z] = &w.section_start;
+    let mut modal_speed = None;
     let mut parts = 1usize;
-    for (j, (_, retainer)) in p.retainers.iter().enumerate() {
-        let distance = ((retainer.offset[0] - uy[j]).powi(2) + (retainer.offset[1] - uz[j]).powi(2)).sqrt();
+    for (j, (row, retainer)) in p.retainers.iter().enumerate() {
+        let distance = ((retainer.offset[0] - y[first + j]).powi(2) + (retainer.offset[1] - z[first + j]).powi(2)).sqrt();
         let gap = retainer.clearance - distance;
-        if gap < 2.0 * h * (vy[j] * vy[j] + vz[j] * vz[j]).sqrt() || s.in_contact[j] {
+        let reach = |speed: f64| gap < 2.0 * h * speed;
+        let near = s.in_contact[j] || {
+            let modal_speed = *modal_speed.get_or_insert_with(|| (dot(&s.va, &s.va) + dot(&s.vb, &s.vb)).sqrt());
+            reach(p.retainer_row_norms[j] * modal_speed) && reach(p.velocity(row, s).iter().map(|v| v * v).sum::<f64>().sqrt())
+        };
+        if near {
             parts = parts.max((h * p.contact_frequency[j] / CONTACT_STEP).ceil() as usize);
         }
     }
     parts.clamp(1, 1000)
+}
+
+/// Records the positions at a step's start: those at the last step's end when the rotor has not
+/// moved since (the end buffers become the start ones).
+fn record_start(p: &Plant, s: &State, w: &mut Work) {
+    if w.end_recorded {
+        std::mem::swap(&mut w.magnet_start, &mut w.magnet_end);
+        std::mem::swap(&mut w.sensor_start, &mut w.sensor_end);
+        std::mem::swap(&mut w.section_start, &mut w.section_end);
+        w.end_recorded = false;
+    } else {
+        record_displacements(p, s, true, w);
+    }
 }
 
 /// Whether every value is finite: x - x is 0 for a finite x and NaN for NaN and +/-inf, so the sum
@@ -345,7 +394,7 @@ fn check_state(p: &Plant, s: &State, w: &Work) -> Result<(), StepFailure> {
     Ok(())
 }
 
-/// One step of length h: coils over the first half at the start position, the start forces with
+/// One step of length h from the recorded start positions ([`record_start`]): coils over the first half at the start position, the start forces with
 /// the magnets' mean force of that half, the forced linear flow over h, coils over the second
 /// half at the end position, the end forces with that half's mean, the velocities completed; the
 /// sensors over h. A current command that changes at the step's start acts from its start, as the
@@ -356,7 +405,6 @@ fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<Spe
     // forces too: a failure at the step's end acts from the next step on.
     let epoch = p.epoch(t0);
     let middle = t0 + 0.5 * h;
-    record_displacements(p, s, true, w);
     super::coils::advance(p, s, inp, t0, 0.5 * h, Hold::Start, w);
     set_speed(s, ramp, t0);
     gyroscopic_turn(p, s, h, w);
@@ -403,6 +451,7 @@ fn record_displacements(p: &Plant, s: &State, start: bool, w: &mut Work) {
         magnets[n_radial + 2 * j + 1] = -x[0];
         sensors[2 * n + j] = x[0];
     }
+    w.end_recorded = !start;
 }
 
 /// The turn angle (2 omega / m0) h of the gyroscopic flow over h at the speed now.
@@ -414,7 +463,7 @@ fn turn_angle(p: &Plant, s: &State, h: f64) -> f64 {
 /// at a communication point that depend on velocities call this; inside a step there is none).
 pub fn velocities(p: &Plant, s: &mut State, w: &mut Work) {
     let angle = std::mem::take(&mut s.pending_turn);
-    apply_turn(p, s, s.pending_dynamic, angle, w);
+    turn_velocities(p, s.pending_dynamic, angle, [&mut s.va, &mut s.vb], w);
 }
 
 /// The exact gyroscopic flow over the first half of a step of length h, after the pending turn
@@ -429,11 +478,11 @@ fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
         velocities(p, s, w);
     }
     let angle = turn_angle(p, s, 0.5 * h) + std::mem::take(&mut s.pending_turn);
-    apply_turn(p, s, dynamic, angle, w);
+    turn_velocities(p, dynamic, angle, [&mut s.va, &mut s.vb], w);
 }
 
-/// Turns the velocities by `angle` over `dynamic` modes.
-fn apply_turn(p: &Plant, s: &mut State, dynamic: usize, angle: f64, w: &mut Work) {
+/// Turns the modal velocities (both planes) by `angle` over `dynamic` modes.
+fn turn_velocities(p: &Plant, dynamic: usize, angle: f64, [va, vb]: [&mut [f64]; 2], w: &mut Work) {
     if angle == 0.0 {
         return;
     }
@@ -442,7 +491,7 @@ fn apply_turn(p: &Plant, s: &mut State, dynamic: usize, angle: f64, w: &mut Work
         turn_factors(angle, &turn.values, &mut w.gyro_sin, &mut w.gyro_cos);
         w.gyro_angle = (angle, dynamic);
     }
-    turn.vectors.transpose_mul2(&s.va, &s.vb, &mut w.xa, &mut w.xb);
+    turn.vectors.transpose_mul2(va, vb, &mut w.xa, &mut w.xb);
     let n = p.modes;
     let (xa, xb, sin, cos) = (&mut w.xa[..n], &mut w.xb[..n], &w.gyro_sin[..n], &w.gyro_cos[..n]);
     for j in 0..n {
@@ -450,7 +499,7 @@ fn apply_turn(p: &Plant, s: &mut State, dynamic: usize, angle: f64, w: &mut Work
         xa[j] = x * cos[j] - y * sin[j];
         xb[j] = x * sin[j] + y * cos[j];
     }
-    turn.vectors_t.transpose_mul2(&w.xa, &w.xb, &mut s.va, &mut s.vb);
+    turn.vectors_t.transpose_mul2(&w.xa, &w.xb, va, vb);
 }
 
 /// sin and cos of the angles `angle` lambda_j into `sin`, `cos`: below 0.25 rad (the gyroscopic
@@ -630,7 +679,9 @@ fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: 
     if s.pending_turn != 0.0 && needs_velocities(p, e.at, w) {
         velocities(p, s, w);
     }
-    radial_bearing_forces(p, s, tun, e, w);
+    radial_bearing_forces(p, &s.flux, [&s.va, &s.vb], tun, e, w);
+    let [remainder_y, remainder_z] = &w.remainder;
+    super::dense::add_transposed_products(&p.radial_rows, p.modes, [1.0, 1.0], [remainder_y, remainder_z], [&mut w.ga, &mut w.gb]);
     let friction_torque = retainer_forces(p, s, e.at, w);
     axial_forces(p, s, e.magnets, w);
     w.spin_acceleration = match ramp {
@@ -655,21 +706,22 @@ fn needs_velocities(p: &Plant, at: Hold, w: &Work) -> bool {
     linear || p.retainers.iter().enumerate().any(|(j, (_, r))| r.touches([y[first + j], z[first + j]]))
 }
 
-/// Magnet (or linear-bearing) forces; the generalized force is the remainder F + s_b y over the
-/// stiffness s_b that the linear flow already carries, added through the rows H of every bearing
-/// in one pass.
-fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, e: Evaluation, w: &mut Work) {
+/// Magnet (or linear-bearing, with the modal velocities v) forces and their remainders F + s_b y
+/// over the stiffness s_b that the linear flow already carries (which the caller adds to the
+/// generalized forces through the rows H of every bearing in one pass); from the flux the coil
+/// currents too, for the forces [`MagnetForces::Now`].
+fn radial_bearing_forces(p: &Plant, flux: &[f64], v: [&[f64]; 2], tun: &Tunables, e: Evaluation, w: &mut Work) {
     let (magnets, epoch) = (e.magnets, e.epoch);
     let recorded = if e.at == Hold::Start { &w.magnet_start } else { &w.magnet_end };
     for (i, b) in p.radial.iter().enumerate() {
         let y = [recorded[4 * i], recorded[4 * i + 2]];
         let linear = matches!(p.settings.laws[i], super::BearingLaw::Linear { .. });
-        let v = if linear { p.velocity(&b.row, s) } else { [0.0; 2] };
+        let v = if linear { [dot(&b.row, v[0]), dot(&b.row, v[1])] } else { [0.0; 2] };
         for axis in 0..2 {
             let m = 4 * i + 2 * axis;
             if magnets == MagnetForces::Now {
-                w.current[m] = b.magnet.current(s.flux[m], y[axis]);
-                w.current[m + 1] = b.magnet.current(s.flux[m + 1], -y[axis]);
+                w.current[m] = b.magnet.current(flux[m], y[axis]);
+                w.current[m + 1] = b.magnet.current(flux[m + 1], -y[axis]);
             }
             let failed = p.axis_failed(2 * i + axis, epoch);
             let force = match (&p.settings.laws[i], failed) {
@@ -684,33 +736,46 @@ fn radial_bearing_forces(p: &Plant, s: &State, tun: &Tunables, e: Evaluation, w:
             w.remainder[axis][i] = force + p.nominal_stiffness(2 * i + axis, epoch) * y[axis];
         }
     }
-    let [remainder_y, remainder_z] = &w.remainder;
-    super::dense::add_transposed_products(&p.radial_rows, p.modes, [1.0, 1.0], [remainder_y, remainder_z], [&mut w.ga, &mut w.gb]);
 }
 
-/// Retainer contacts at the recorded positions `at`; returns the friction torque about +x.
+/// Retainer contacts at the recorded positions `at` and their generalized forces; returns the
+/// friction torque about +x.
 fn retainer_forces(p: &Plant, s: &mut State, at: Hold, w: &mut Work) -> f64 {
+    retainer_contacts(p, s.speed, [&s.va, &s.vb], at, w);
+    note_contacts(s, &w.contact);
     let mut torque = 0.0;
-    let first = 2 * p.radial.len();
-    for (j, (row, retainer)) in p.retainers.iter().enumerate() {
-        let [y, z] = if at == Hold::Start { &w.section_start } else { &w.section_end };
-        let u = [y[first + j], z[first + j]];
-        let c = if retainer.touches(u) { retainer.contact(u, p.velocity(row, s), s.speed) } else { Contact::default() };
-        let touching = c.normal > 0.0;
-        if touching && !s.in_contact[j] {
-            s.touchdowns[j] += 1;
-        }
-        s.in_contact[j] = touching;
-        if touching {
+    for ((row, _), c) in p.retainers.iter().zip(&w.contact) {
+        if c.normal > 0.0 {
             for k in 0..p.modes {
                 w.ga[k] += row[k] * c.force[0];
                 w.gb[k] += row[k] * c.force[1];
             }
         }
         torque += c.torque;
-        w.contact[j] = c;
     }
     torque
+}
+
+/// Each retainer's contact (11)-(16) at the recorded positions `at`, with the modal velocities v
+/// and the spin `speed`.
+fn retainer_contacts(p: &Plant, speed: f64, v: [&[f64]; 2], at: Hold, w: &mut Work) {
+    let first = 2 * p.radial.len();
+    let [y, z] = if at == Hold::Start { &w.section_start } else { &w.section_end };
+    for (j, (row, retainer)) in p.retainers.iter().enumerate() {
+        let u = [y[first + j], z[first + j]];
+        w.contact[j] = if retainer.touches(u) { retainer.contact(u, [dot(row, v[0]), dot(row, v[1])], speed) } else { Contact::default() };
+    }
+}
+
+/// Marks the retainers the contacts touch, counting each new touchdown.
+fn note_contacts(s: &mut State, contacts: &[Contact]) {
+    for (j, c) in contacts.iter().enumerate() {
+        let touching = c.normal > 0.0;
+        if touching && !s.in_contact[j] {
+            s.touchdowns[j] += 1;
+        }
+        s.in_contact[j] = touching;
+    }
 }
 
 /// Gravity, seals, inner damping, imbalance, base acceleration, external loads and the weakened element's change

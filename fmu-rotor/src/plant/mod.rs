@@ -136,9 +136,9 @@ pub struct Plant {
     pub section_rows_t: Vec<f64>,
     /// The rows H of the radial bearings, one after the other (bearings x K).
     pub radial_rows: Vec<f64>,
-    /// The retainers' rows alone, transposed the same way ([`Plant::retainer_columns`] wide), for
-    /// their positions and velocities before each step.
-    pub retainer_rows_t: Vec<f64>,
+    /// The Euclidean norm |h| of each retainer's row, which bounds its speed by |h| |v| for the
+    /// modal velocities v (both planes).
+    pub retainer_row_norms: Vec<f64>,
     /// The magnets of every bearing (indices into the magnet order).
     pub magnets_of_bearing: Vec<std::ops::Range<usize>>,
     /// The axis failure times, ascending: configuration e holds from epochs[e - 1] to epochs[e].
@@ -322,7 +322,7 @@ impl Plant {
                 .collect(),
             magnets_of_bearing: Vec::new(),
             section_rows_t: Vec::new(),
-            retainer_rows_t: Vec::new(),
+            retainer_row_norms: Vec::new(),
             radial_rows: Vec::new(),
             epochs: Vec::new(),
             flows: Vec::new(),
@@ -332,7 +332,7 @@ impl Plant {
         plant.clocks = plant.clock_periods();
         plant.section_rows_t = plant.transposed_section_rows();
         plant.radial_rows = plant.radial.iter().flat_map(|b| b.row.iter().copied()).collect();
-        plant.retainer_rows_t = transposed_rows(&plant.retainers.iter().map(|(row, _)| row).collect::<Vec<_>>(), plant.modes);
+        plant.retainer_row_norms = plant.retainers.iter().map(|(row, _)| dot(row, row).sqrt()).collect();
         let n = 4 * plant.radial.len();
         plant.magnets_of_bearing = (0..plant.radial.len()).map(|b| 4 * b..4 * b + 4).chain((0..plant.axial.len()).map(|j| n + 2 * j..n + 2 * j + 2)).collect();
         plant
@@ -397,11 +397,6 @@ impl Plant {
     /// The sections rounded up to whole blocks of [`dense::add_transposed_products`].
     pub fn section_columns(&self) -> usize {
         self.section_count().next_multiple_of(dense::BLOCK)
-    }
-
-    /// The retainers rounded up to whole blocks of [`dense::add_transposed_products`].
-    pub fn retainer_columns(&self) -> usize {
-        self.retainers.len().next_multiple_of(dense::BLOCK)
     }
 
     fn transposed_section_rows(&self) -> Vec<f64> {
