@@ -69,7 +69,9 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, h
         if hold == Hold::Start {
             bank.load_state(s, inp);
         }
-        bank.coils.hold_at(held);
+        if bank.coils.hold_at(held) {
+            bank.updates_for = f64::NAN;
+        }
         relax(bank, p.settings.amplifier_bandwidth, duration, &relaxation);
         bank.store_forces(&mut w.voltage, &mut w.mean_magnet_force);
         if hold == Hold::End {
@@ -81,7 +83,9 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, h
         if hold == Hold::Start {
             bank.load_state(s, inp);
         }
-        bank.coils.hold_at(held_displacements(w, hold));
+        if bank.coils.hold_at(held_displacements(w, hold)) {
+            bank.tick_updates_current = false;
+        }
         let ticks = advance_clocked(bank, s, inp, s.ticks[bank.bearings[0]], t0, t0 + duration);
         for &b in &bank.bearings {
             s.ticks[b] = ticks;
@@ -240,6 +244,8 @@ pub struct ClockedBank {
     twice_integral: Vec<f64>,
     /// The voltage of the latest interval (V).
     voltage: Vec<f64>,
+    /// Whether `tick_decay` and `tick_gain` are those of the coils held now.
+    tick_updates_current: bool,
 }
 
 /// Lanes per vector register (AVX2: four f64).
@@ -263,6 +269,8 @@ struct CoilLanes {
     inverse_inductance: Vec<f64>,
     force_coefficient: Vec<f64>,
     rate: Vec<f64>,
+    /// Whether the held values are those of the displacements `held`.
+    held_valid: bool,
 }
 
 impl CoilLanes {
@@ -287,11 +295,18 @@ impl CoilLanes {
         lanes
     }
 
-    /// The coils held with the rotor displaced by `y` towards each magnet.
-    fn hold_at(&mut self, y: &[f64]) {
+    /// The coils held with the rotor displaced by `y` towards each magnet; returns whether they
+    /// changed (a step's start holds them where the last step's end did).
+    fn hold_at(&mut self, y: &[f64]) -> bool {
+        let mut same = self.held_valid;
         for (held, &m) in self.held.iter_mut().zip(&self.magnet) {
+            same &= *held == y[m];
             *held = y[m];
         }
+        if same {
+            return false;
+        }
+        self.held_valid = true;
         let n = self.magnet.len();
         hold_lanes(
             &self.held[..n],
@@ -300,6 +315,7 @@ impl CoilLanes {
             &mut self.force_coefficient[..n],
             &mut self.rate[..n],
         );
+        true
     }
 }
 
@@ -376,7 +392,10 @@ impl ClockedBank {
     /// The whole tick's flux update of every lane, and the running integrals cleared.
     #[inline(always)]
     fn prepare_ticks(&mut self) {
-        flux_updates(&self.coils.rate, self.period, &mut self.tick_decay, &mut self.tick_gain);
+        if !self.tick_updates_current {
+            flux_updates(&self.coils.rate, self.period, &mut self.tick_decay, &mut self.tick_gain);
+            self.tick_updates_current = true;
+        }
         for k in 0..self.flux.len() {
             self.square[k] = self.flux[k] * self.flux[k];
             self.twice_integral[k] = 0.0;
@@ -550,6 +569,8 @@ pub struct ContinuousBank {
     gain: Vec<f64>,
     voltage: Vec<f64>,
     mean_force: Vec<f64>,
+    /// The interval `decay` and `gain` hold the flux updates of (NaN when the coils moved since).
+    updates_for: f64,
 }
 
 impl ContinuousBank {
@@ -598,19 +619,24 @@ impl ContinuousBank {
 /// The continuous bank's flux, voltage and mean force over dt with its coils held (the voltage
 /// R I + L w_bw (I_cc - I) within +/-Umax).
 fn relax(bank: &mut ContinuousBank, bandwidth: f64, dt: f64, r: &Relaxation) {
-    let ContinuousBank { coils, u_max, flux, command, decay, gain, voltage, mean_force } = bank;
+    let ContinuousBank { coils, u_max, flux, command, decay, gain, voltage, mean_force, updates_for } = bank;
     let held = [&coils.resistance[..], &coils.inverse_inductance, &coils.force_coefficient, u_max, command];
-    relax_lanes(held, (&coils.rate, dt), [decay, gain], flux, voltage, mean_force, bandwidth, r);
+    let update = (*updates_for != dt).then_some((&coils.rate[..], dt));
+    *updates_for = dt;
+    relax_lanes(held, update, [decay, gain], flux, voltage, mean_force, bandwidth, r);
 }
 
 /// [`relax`] lane by lane without branches, from each lane's R, 1 / L, F / Psi^2, Umax and
-/// command, with the held-voltage flux update over dt from R / L (compiled also for AVX2, chosen
+/// command, with the held-voltage flux update (over dt from R / L, when `update` asks for it:
+/// else as it was; compiled also for AVX2, chosen
 /// at run time, with the same arithmetic; slices as arguments, so that the compiler knows they do
 /// not overlap).
 #[allow(clippy::too_many_arguments)]
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn relax_lanes(held: [&[f64]; 5], (rate, dt): (&[f64], f64), [decay, gain]: [&mut [f64]; 2], flux: &mut [f64], voltage: &mut [f64], mean_force: &mut [f64], bandwidth: f64, r: &Relaxation) {
-    flux_updates(rate, dt, decay, gain);
+fn relax_lanes(held: [&[f64]; 5], update: Option<(&[f64], f64)>, [decay, gain]: [&mut [f64]; 2], flux: &mut [f64], voltage: &mut [f64], mean_force: &mut [f64], bandwidth: f64, r: &Relaxation) {
+    if let Some((rate, dt)) = update {
+        flux_updates(rate, dt, decay, gain);
+    }
     let n = flux.len();
     let [resistance, inverse_inductance, force_coefficient, u_max, command] = held.map(|lanes| &lanes[..n]);
     let (decay, gain, voltage, mean_force) = (&decay[..n], &gain[..n], &mut voltage[..n], &mut mean_force[..n]);

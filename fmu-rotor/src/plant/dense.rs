@@ -216,22 +216,26 @@ mod tests {
 
     #[test]
     fn transposed_products_equal_the_plain_sums() {
-        // A 5 x 7 matrix (a whole block and a tail of three columns).
-        let (rows, columns) = (5, 7);
-        let data: Vec<f64> = (0..rows * columns).map(|k| ((k * 37 % 11) as f64 - 5.0) / 3.0).collect();
-        let x: Vec<f64> = (0..rows).map(|i| 0.5 + i as f64).collect();
-        let y: Vec<f64> = (0..rows).map(|i| 2.0 - 0.7 * i as f64).collect();
-        let (mut out_x, mut out_y) = (vec![1.0; columns], vec![-1.0; columns]);
-        add_transposed_products(&data, columns, [2.0, -3.0], [&x, &y], [&mut out_x, &mut out_y]);
-        let (mut portable_x, mut portable_y) = (vec![1.0; columns], vec![-1.0; columns]);
-        portable_transposed_products(&data, rows, columns, [2.0, -3.0], [&x, &y], [&mut portable_x, &mut portable_y]);
-        assert_eq!((&out_x, &out_y), (&portable_x, &portable_y), "the AVX and the portable versions");
-        for j in 0..columns {
-            let sum_x: f64 = (0..rows).map(|i| x[i] * data[i * columns + j]).sum();
-            let sum_y: f64 = (0..rows).map(|i| y[i] * data[i * columns + j]).sum();
-            // The same operations in the same order, whichever version runs: equal to the bit.
-            assert_eq!(out_x[j], 1.0 + 2.0 * sum_x, "x {j}");
-            assert_eq!(out_y[j], -1.0 - 3.0 * sum_y, "y {j}");
+        // 5 rows and 1 to 29 columns: passes of three, two and one blocks, whole and partial.
+        let rows = 5;
+        for columns in 1..30 {
+            let data: Vec<f64> = (0..rows * columns).map(|k| ((k * 37 % 11) as f64 - 5.0) / 3.0).collect();
+            let x: Vec<f64> = (0..rows).map(|i| 0.5 + i as f64).collect();
+            let y: Vec<f64> = (0..rows).map(|i| 2.0 - 0.7 * i as f64).collect();
+            // One value past the columns, which the products must leave alone.
+            let (mut out_x, mut out_y) = (vec![1.0; columns + 1], vec![-1.0; columns + 1]);
+            add_transposed_products(&data, columns, [2.0, -3.0], [&x, &y], [&mut out_x, &mut out_y]);
+            let (mut portable_x, mut portable_y) = (vec![1.0; columns + 1], vec![-1.0; columns + 1]);
+            portable_transposed_products(&data, rows, columns, [2.0, -3.0], [&x, &y], [&mut portable_x, &mut portable_y]);
+            assert_eq!((&out_x, &out_y), (&portable_x, &portable_y), "the AVX and the portable versions, {columns} columns");
+            assert_eq!((out_x[columns], out_y[columns]), (1.0, -1.0), "past the columns");
+            for j in 0..columns {
+                let sum_x: f64 = (0..rows).map(|i| x[i] * data[i * columns + j]).sum();
+                let sum_y: f64 = (0..rows).map(|i| y[i] * data[i * columns + j]).sum();
+                // The same operations in the same order, whichever version runs: equal to the bit.
+                assert_eq!(out_x[j], 1.0 + 2.0 * sum_x, "x {j} of {columns}");
+                assert_eq!(out_y[j], -1.0 - 3.0 * sum_y, "y {j} of {columns}");
+            }
         }
     }
 }

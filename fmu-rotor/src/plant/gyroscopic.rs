@@ -19,10 +19,14 @@ use super::linear_flow::QUASI_STATIC;
 use super::Square;
 
 /// The turn over the first `dynamic` modes in order of frequency: P_dd's eigenvectors embedded in
-/// the K modes (the quasi-static modes as unit vectors with lambda = 0, which do not turn).
+/// the first `span` modes. When the dynamic modes are the first ones (as in a modal basis ordered
+/// by frequency) the span is theirs and the quasi-static modes after them are left out; else it is
+/// all K modes, the quasi-static ones as unit vectors with lambda = 0, which do not turn.
 #[derive(Clone, Debug)]
 pub struct Turn {
-    /// Q: row i, column j is mode i's share of component j.
+    /// The modes the turn acts on: the first `span`.
+    pub span: usize,
+    /// Q (span x span): row i, column j is mode i's share of component j.
     pub vectors: Square,
     /// Q^T, so that Q x too runs along rows.
     pub vectors_t: Square,
@@ -66,27 +70,29 @@ fn dynamic_count(omega: &[f64], h: f64) -> usize {
     omega.iter().filter(|&&w| !(w > 0.0 && w * h > QUASI_STATIC)).count()
 }
 
-/// P restricted to the `d` lowest modes of `order`, decomposed and embedded in the K modes.
+/// P restricted to the `d` lowest modes of `order`, decomposed and embedded in the span of
+/// [`Turn`].
 fn restricted_turn(p: &faer::Mat<f64>, order: &[usize], d: usize) -> Turn {
     let k = order.len();
     let dynamic = &order[..d];
+    let span = if dynamic.iter().all(|&i| i < d) { d } else { k };
     let block = faer::Mat::from_fn(d, d, |r, c| 0.5 * (p[(dynamic[r], dynamic[c])] + p[(dynamic[c], dynamic[r])]));
-    let mut vectors = Square::zeros(k);
-    let mut values = vec![0.0; k];
+    let mut vectors = Square::zeros(span);
+    let mut values = vec![0.0; span];
     if d > 0 {
         let eig = block.self_adjoint_eigen(faer::Side::Lower).expect("the eigen-decomposition of a small symmetric matrix converges");
         for j in 0..d {
             values[j] = eig.S()[j];
             for (r, &i) in dynamic.iter().enumerate() {
-                vectors.data[i * k + j] = eig.U()[(r, j)];
+                vectors.data[i * span + j] = eig.U()[(r, j)];
             }
         }
     }
-    for (j, &i) in order.iter().enumerate().skip(d) {
-        vectors.data[i * k + j] = 1.0;
+    for (j, &i) in order.iter().enumerate().skip(d).filter(|&(_, &i)| i < span) {
+        vectors.data[i * span + j] = 1.0;
     }
     let vectors_t = vectors.transposed();
-    Turn { vectors, vectors_t, values }
+    Turn { span, vectors, vectors_t, values }
 }
 
 #[cfg(test)]
@@ -102,6 +108,7 @@ mod tests {
         assert_eq!(turns.dynamic_modes(1e-3), 2);
         assert_eq!(turns.dynamic_modes(1e-5), 3);
         let t = turns.turn(2);
+        assert_eq!(t.span, 3, "the dynamic modes are not the first ones");
         // Q diag(lambda) Q^T is P on the dynamic modes (0 and 2) and zero elsewhere; Q orthogonal.
         let dynamic = [0usize, 2];
         for i in 0..3 {
@@ -113,5 +120,23 @@ mod tests {
                 assert!((qqt - f64::from(u8::from(i == j))).abs() < 1e-12, "Q Q^T ({i}, {j})");
             }
         }
+    }
+
+    #[test]
+    fn dynamic_modes_first_in_order_give_a_turn_over_them_alone() {
+        // Modes in order of frequency; the last is quasi-static for h = 1e-3.
+        let p = faer::Mat::from_fn(3, 3, |i, j| [[2.0, 0.3, 0.5], [0.3, 4.0, 0.2], [0.5, 0.2, 1.0]][i][j]);
+        let turns = GyroscopicTurns::new(&p, &[10.0, 100.0, 1e4], 1e-3);
+        let t = turns.turn(2);
+        assert_eq!((t.span, t.values.len(), t.vectors.n), (2, 2, 2));
+        for i in 0..2 {
+            for j in 0..2 {
+                let pd: f64 = (0..2).map(|c| t.vectors.data[i * 2 + c] * t.values[c] * t.vectors.data[j * 2 + c]).sum();
+                assert!((pd - p[(i, j)]).abs() < 1e-12, "P_dd ({i}, {j}): {pd}");
+                let qqt: f64 = (0..2).map(|c| t.vectors.data[i * 2 + c] * t.vectors.data[j * 2 + c]).sum();
+                assert!((qqt - f64::from(u8::from(i == j))).abs() < 1e-12, "Q Q^T ({i}, {j})");
+            }
+        }
+        assert_eq!(turns.turn(3).span, 3);
     }
 }

@@ -27,7 +27,7 @@
 
 use super::linear_flow::FlowCache;
 use super::retainer::Contact;
-use super::{dot, Inputs, Plant, State, Tunables};
+use super::{dot, AxisLaw, Inputs, Plant, State, Tunables};
 
 /// Scratch space and the last evaluated forces (which the FMU reports as outputs).
 #[derive(Clone, Debug)]
@@ -69,6 +69,9 @@ pub struct Work {
     /// Whether the end buffers (`magnet_end`, `sensor_end`, `section_end`) hold the positions of
     /// the state now: then they are the next step's start too.
     end_recorded: bool,
+    /// The rotation angle phi last evaluated and its sine and cosine (a step's start has the angle of
+    /// the last step's end).
+    spin_trig: (f64, (f64, f64)),
     /// The coupling forces (E - G) a and (E - G) b, and the positions they were computed at (they
     /// hold from one step's end to the next step's start, where the rotor has not moved).
     coupling_at: [Vec<f64>; 2],
@@ -140,6 +143,7 @@ impl Work {
             section_end: [Vec::new(), Vec::new()],
             end_recorded: false,
             remainder: [vec![0.0; radial_force.len() / 2], vec![0.0; radial_force.len() / 2]],
+            spin_trig: (f64::NAN, (0.0, 0.0)),
             coupling_at: [vec![f64::NAN; modes], vec![f64::NAN; modes]],
             coupling_force: [vec![0.0; modes], vec![0.0; modes]],
             flow_cache: Vec::new(),
@@ -361,6 +365,7 @@ fn record_start(p: &Plant, s: &State, w: &mut Work) {
 
 /// Whether every value is finite: x - x is 0 for a finite x and NaN for NaN and +/-inf, so the sum
 /// of the differences (in four lanes) is 0 exactly when all are finite.
+#[allow(clippy::eq_op)]
 fn all_finite(values: &[f64]) -> bool {
     let mut lanes = [0.0; 4];
     let blocks = values.chunks_exact(4);
@@ -491,15 +496,16 @@ fn turn_velocities(p: &Plant, dynamic: usize, angle: f64, [va, vb]: [&mut [f64];
         turn_factors(angle, &turn.values, &mut w.gyro_sin, &mut w.gyro_cos);
         w.gyro_angle = (angle, dynamic);
     }
-    turn.vectors.transpose_mul2(va, vb, &mut w.xa, &mut w.xb);
-    let n = p.modes;
+    let n = turn.span;
+    let (va, vb) = (&mut va[..n], &mut vb[..n]);
     let (xa, xb, sin, cos) = (&mut w.xa[..n], &mut w.xb[..n], &w.gyro_sin[..n], &w.gyro_cos[..n]);
+    turn.vectors.transpose_mul2(va, vb, xa, xb);
     for j in 0..n {
         let (x, y) = (xa[j], xb[j]);
         xa[j] = x * cos[j] - y * sin[j];
         xb[j] = x * sin[j] + y * cos[j];
     }
-    turn.vectors_t.transpose_mul2(&w.xa, &w.xb, va, vb);
+    turn.vectors_t.transpose_mul2(xa, xb, va, vb);
 }
 
 /// sin and cos of the angles `angle` lambda_j into `sin`, `cos`: below 0.25 rad (the gyroscopic
@@ -711,29 +717,26 @@ fn needs_velocities(p: &Plant, at: Hold, w: &Work) -> bool {
 /// generalized forces through the rows H of every bearing in one pass); from the flux the coil
 /// currents too, for the forces [`MagnetForces::Now`].
 fn radial_bearing_forces(p: &Plant, flux: &[f64], v: [&[f64]; 2], tun: &Tunables, e: Evaluation, w: &mut Work) {
-    let (magnets, epoch) = (e.magnets, e.epoch);
     let recorded = if e.at == Hold::Start { &w.magnet_start } else { &w.magnet_end };
+    let laws = &p.axis_laws[e.epoch];
     for (i, b) in p.radial.iter().enumerate() {
-        let y = [recorded[4 * i], recorded[4 * i + 2]];
-        let linear = matches!(p.settings.laws[i], super::BearingLaw::Linear { .. });
-        let v = if linear { [dot(&b.row, v[0]), dot(&b.row, v[1])] } else { [0.0; 2] };
         for axis in 0..2 {
-            let m = 4 * i + 2 * axis;
-            if magnets == MagnetForces::Now {
-                w.current[m] = b.magnet.current(flux[m], y[axis]);
-                w.current[m + 1] = b.magnet.current(flux[m + 1], -y[axis]);
+            let (m, y) = (4 * i + 2 * axis, recorded[4 * i + 2 * axis]);
+            if e.magnets == MagnetForces::Now {
+                w.current[m] = b.magnet.current(flux[m], y);
+                w.current[m + 1] = b.magnet.current(flux[m + 1], -y);
             }
-            let failed = p.axis_failed(2 * i + axis, epoch);
-            let force = match (&p.settings.laws[i], failed) {
-                (_, true) => 0.0,
-                (super::BearingLaw::Magnetic, false) => match magnets {
+            let law = laws[2 * i + axis];
+            let force = match law {
+                AxisLaw::Failed => 0.0,
+                AxisLaw::Magnetic { .. } => match e.magnets {
                     MagnetForces::Mean => w.mean_magnet_force[m] - w.mean_magnet_force[m + 1],
-                    MagnetForces::Now => b.magnet.force(w.current[m], y[axis]) - b.magnet.force(w.current[m + 1], -y[axis]),
+                    MagnetForces::Now => b.magnet.force(w.current[m], y) - b.magnet.force(w.current[m + 1], -y),
                 },
-                (super::BearingLaw::Linear { stiffness }, false) => -stiffness * y[axis] - tun.linear_damping[i] * v[axis],
+                AxisLaw::Linear { stiffness } => -stiffness * y - tun.linear_damping[i] * dot(&b.row, v[axis]),
             };
             w.radial_force[2 * i + axis] = force;
-            w.remainder[axis][i] = force + p.nominal_stiffness(2 * i + axis, epoch) * y[axis];
+            w.remainder[axis][i] = force + law.nominal_stiffness() * y;
         }
     }
 }
@@ -796,7 +799,10 @@ fn rotor_forces(p: &Plant, s: &State, inp: &Inputs, tun: &Tunables, w: &mut Work
             joint.translational.symmetric_mul_add2([-d_trans, -d_trans], &s.a, &s.b, &mut w.ga, &mut w.gb);
         }
     }
-    let (sin, cos) = s.angle.sin_cos();
+    if w.spin_trig.0 != s.angle {
+        w.spin_trig = (s.angle, s.angle.sin_cos());
+    }
+    let (sin, cos) = w.spin_trig.1;
     if let Some(d) = &p.inner_damping {
         d.add_forces(&p.omega, &s.a, &s.b, &s.va, &s.vb, (sin, cos), omega, &mut w.ga, &mut w.gb);
     }

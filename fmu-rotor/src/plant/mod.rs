@@ -42,6 +42,29 @@ pub enum BearingLaw {
     Linear { stiffness: f64 },
 }
 
+/// What a radial axis does in one configuration (failed or not), fixed per configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AxisLaw {
+    /// A failed axis: no force.
+    Failed,
+    /// Magnets, of which the linear flow carries the support stiffness c_n.
+    Magnetic { support_stiffness: f64 },
+    /// The linear bearing mode's spring k (its damping is tunable).
+    Linear { stiffness: f64 },
+}
+
+impl AxisLaw {
+    /// The stiffness s_b the linear flow carries for the axis (see [`linear_flow`]): c_n when
+    /// magnetic, k in the linear mode, 0 when failed.
+    pub fn nominal_stiffness(self) -> f64 {
+        match self {
+            AxisLaw::Failed => 0.0,
+            AxisLaw::Magnetic { support_stiffness } => support_stiffness,
+            AxisLaw::Linear { stiffness } => stiffness,
+        }
+    }
+}
+
 /// A radial AMB: the modal row H at its magnet section and its magnets.
 #[derive(Clone, Debug)]
 pub struct RadialBearing {
@@ -143,6 +166,8 @@ pub struct Plant {
     pub magnets_of_bearing: Vec<std::ops::Range<usize>>,
     /// The axis failure times, ascending: configuration e holds from epochs[e - 1] to epochs[e].
     pub epochs: Vec<f64>,
+    /// The law of every radial axis (2 per bearing) in every configuration.
+    pub axis_laws: Vec<Vec<AxisLaw>>,
     /// The linear flow of planes a and b in every configuration (epochs.len() + 1 of them).
     pub flows: Vec<[linear_flow::LinearFlow; 2]>,
     pub settings: Settings,
@@ -325,6 +350,7 @@ impl Plant {
             retainer_row_norms: Vec::new(),
             radial_rows: Vec::new(),
             epochs: Vec::new(),
+            axis_laws: Vec::new(),
             flows: Vec::new(),
             settings,
         };
@@ -349,6 +375,7 @@ impl Plant {
         self.epochs = self.settings.axis_failure.iter().flatten().copied().collect();
         self.epochs.sort_by(f64::total_cmp);
         self.epochs.dedup();
+        self.axis_laws = (0..=self.epochs.len()).map(|e| (0..2 * self.radial.len()).map(|axis| self.axis_law(axis, e)).collect()).collect();
         self.flows = (0..=self.epochs.len()).map(|e| [0, 1].map(|plane| self.linear_flow(e, plane))).collect();
     }
 
@@ -363,14 +390,13 @@ impl Plant {
         self.settings.axis_failure[axis].is_some_and(|t| t <= started)
     }
 
-    /// The stiffness s_b that radial axis `axis` is expected to provide in configuration `epoch`
-    /// (see [`linear_flow`]): c_n when magnetic and working, 0 when failed, k in the linear mode.
-    pub fn nominal_stiffness(&self, axis: usize, epoch: usize) -> f64 {
+    /// The law of radial axis `axis` in configuration `epoch`.
+    fn axis_law(&self, axis: usize, epoch: usize) -> AxisLaw {
         let b = axis / 2;
         match (&self.settings.laws[b], self.axis_failed(axis, epoch)) {
-            (_, true) => 0.0,
-            (BearingLaw::Magnetic, false) => self.radial[b].support_stiffness,
-            (BearingLaw::Linear { stiffness }, false) => *stiffness,
+            (_, true) => AxisLaw::Failed,
+            (BearingLaw::Magnetic, false) => AxisLaw::Magnetic { support_stiffness: self.radial[b].support_stiffness },
+            (BearingLaw::Linear { stiffness }, false) => AxisLaw::Linear { stiffness: *stiffness },
         }
     }
 
@@ -379,7 +405,7 @@ impl Plant {
         let mut extra = self.support_return.clone();
         extra.data.iter_mut().for_each(|v| *v = -*v);
         for (b, bearing) in self.radial.iter().enumerate() {
-            let s = self.nominal_stiffness(2 * b + plane, epoch);
+            let s = self.axis_laws[epoch][2 * b + plane].nominal_stiffness();
             for i in 0..k {
                 for j in 0..k {
                     extra.data[i * k + j] += s * bearing.row[i] * bearing.row[j];
