@@ -57,6 +57,7 @@ fn amplifier_voltage(p: &Plant, s: &State, inp: &Inputs, m: usize, inductance: f
 /// must follow the flux the coil had during the interval, at the position it was held at. With the
 /// rotor held the coils do not interact: the magnets of all the bearings whose amplifiers share a
 /// clock run together through its ticks, as the lanes of one [`ClockedBank`].
+#[inline(always)]
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, hold: Hold, w: &mut Work) {
     // The lanes hold the coils' state from the first half step's start to the second's end (nothing
     // reads the flux in between).

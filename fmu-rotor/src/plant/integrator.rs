@@ -399,11 +399,14 @@ fn check_state(p: &Plant, s: &State, w: &Work) -> Result<(), StepFailure> {
     Ok(())
 }
 
-/// One step of length h from the recorded start positions ([`record_start`]): coils over the first half at the start position, the start forces with
-/// the magnets' mean force of that half, the forced linear flow over h, coils over the second
-/// half at the end position, the end forces with that half's mean, the velocities completed; the
-/// sensors over h. A current command that changes at the step's start acts from its start, as the
-/// controller's zero-order hold has it.
+/// One step of length h from the recorded start positions ([`record_start`]): coils over the
+/// first half at the start position, the start forces with the magnets' mean force of that half,
+/// the forced linear flow over h, coils over the second half at the end position, the end forces
+/// with that half's mean, the velocities completed; the sensors over h. A current command that
+/// changes at the step's start acts from its start, as the controller's zero-order hold has it.
+/// Compiled also for AVX2 (chosen at run time), which the loops over modes and lanes inlined here
+/// use; without fused multiply-add the arithmetic is the same, so are the results.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 fn step(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, h: f64, w: &mut Work) {
     let t0 = s.time;
     // The configuration of the whole step (the steps end on every axis failure), for its end
@@ -439,6 +442,7 @@ pub enum Hold {
 
 /// Displacements of every section, towards every magnet and at every sensor channel, before or
 /// after the drift.
+#[inline(always)]
 fn record_displacements(p: &Plant, s: &State, start: bool, w: &mut Work) {
     let (magnets, sensors, [y, z]) =
         if start { (&mut w.magnet_start, &mut w.sensor_start, &mut w.section_start) } else { (&mut w.magnet_end, &mut w.sensor_end, &mut w.section_end) };
@@ -460,12 +464,14 @@ fn record_displacements(p: &Plant, s: &State, start: bool, w: &mut Work) {
 }
 
 /// The turn angle (2 omega / m0) h of the gyroscopic flow over h at the speed now.
+#[inline(always)]
 fn turn_angle(p: &Plant, s: &State, h: f64) -> f64 {
     2.0 * s.speed / p.modal_mass * h
 }
 
 /// The modal velocities themselves: the pending half turn of the last step applied (the outputs
 /// at a communication point that depend on velocities call this; inside a step there is none).
+#[inline(always)]
 pub fn velocities(p: &Plant, s: &mut State, w: &mut Work) {
     let angle = std::mem::take(&mut s.pending_turn);
     turn_velocities(p, s.pending_dynamic, angle, [&mut s.va, &mut s.vb], w);
@@ -477,6 +483,7 @@ pub fn velocities(p: &Plant, s: &mut State, w: &mut Work) {
 /// Turns over the same modes share the basis Q, so they add: the last step's second half turn and
 /// this step's first cost one turn (a step with other dynamic modes, as in a refined contact,
 /// applies the pending turn first).
+#[inline(always)]
 fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
     let dynamic = w.dynamic_modes(p, h);
     if s.pending_dynamic != dynamic {
@@ -487,6 +494,7 @@ fn gyroscopic_turn(p: &Plant, s: &mut State, h: f64, w: &mut Work) {
 }
 
 /// Turns the modal velocities (both planes) by `angle` over `dynamic` modes.
+#[inline(always)]
 fn turn_velocities(p: &Plant, dynamic: usize, angle: f64, [va, vb]: [&mut [f64]; 2], w: &mut Work) {
     if angle == 0.0 {
         return;
@@ -546,6 +554,7 @@ fn series_sin_cos(x: f64) -> (f64, f64) {
     (x * sin, 1.0 - 0.5 * x2 * cos)
 }
 
+#[inline(always)]
 fn set_speed(s: &mut State, ramp: Option<SpeedRamp>, t: f64) {
     if let Some(r) = ramp {
         s.speed = r.speed(t);
@@ -554,6 +563,7 @@ fn set_speed(s: &mut State, ramp: Option<SpeedRamp>, t: f64) {
 
 /// The forced linear flow of both planes over h with the accelerations of the start (see
 /// [`super::linear_flow`]); axial positions and the spin angle.
+#[inline(always)]
 fn drift(p: &Plant, s: &mut State, ramp: Option<SpeedRamp>, t0: f64, h: f64, w: &mut Work) {
     let epoch = p.epoch(t0);
     let [flow_a, flow_b] = &p.flows[epoch];
@@ -593,6 +603,7 @@ enum Completion {
 }
 
 /// The end accelerations' share of the modal, axial and spin velocities.
+#[inline(always)]
 fn complete_velocities(p: &Plant, s: &mut State, ramp: Option<SpeedRamp>, t0: f64, h: f64, w: &mut Work, completion: Completion) {
     let epoch = p.epoch(t0);
     let [flow_a, flow_b] = &p.flows[epoch];
@@ -646,6 +657,7 @@ pub(super) fn gap_displacement(p: &Plant, s: &State, m: usize) -> f64 {
 /// The generalized forces of (4) in both planes, the axial forces and the spin acceleration, with
 /// the rotor at its recorded position `at`, in configuration `epoch`.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, at: Hold, epoch: usize, w: &mut Work) {
     w.ga.fill(0.0);
     w.gb.fill(0.0);
@@ -681,6 +693,7 @@ enum MagnetForces {
 /// The forces the outputs report: magnets (or linear bearings), retainer contacts, axial forces
 /// and the spin acceleration (adding the bearings' share to the generalized forces), as `e`
 /// says; returns the friction torque.
+#[inline(always)]
 fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, e: Evaluation, w: &mut Work) -> f64 {
     if s.pending_turn != 0.0 && needs_velocities(p, e.at, w) {
         velocities(p, s, w);
@@ -705,6 +718,7 @@ fn bearing_forces(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: 
 
 /// Whether the bearing forces depend on the velocities: a linear bearing's damping, or a retainer
 /// in contact (at the recorded positions `at`).
+#[inline(always)]
 fn needs_velocities(p: &Plant, at: Hold, w: &Work) -> bool {
     let [y, z] = if at == Hold::Start { &w.section_start } else { &w.section_end };
     let first = 2 * p.radial.len();
@@ -716,6 +730,7 @@ fn needs_velocities(p: &Plant, at: Hold, w: &Work) -> bool {
 /// over the stiffness s_b that the linear flow already carries (which the caller adds to the
 /// generalized forces through the rows H of every bearing in one pass); from the flux the coil
 /// currents too, for the forces [`MagnetForces::Now`].
+#[inline(always)]
 fn radial_bearing_forces(p: &Plant, flux: &[f64], v: [&[f64]; 2], tun: &Tunables, e: Evaluation, w: &mut Work) {
     let recorded = if e.at == Hold::Start { &w.magnet_start } else { &w.magnet_end };
     let laws = &p.axis_laws[e.epoch];
@@ -743,6 +758,7 @@ fn radial_bearing_forces(p: &Plant, flux: &[f64], v: [&[f64]; 2], tun: &Tunables
 
 /// Retainer contacts at the recorded positions `at` and their generalized forces; returns the
 /// friction torque about +x.
+#[inline(always)]
 fn retainer_forces(p: &Plant, s: &mut State, at: Hold, w: &mut Work) -> f64 {
     retainer_contacts(p, s.speed, [&s.va, &s.vb], at, w);
     note_contacts(s, &w.contact);
@@ -761,6 +777,7 @@ fn retainer_forces(p: &Plant, s: &mut State, at: Hold, w: &mut Work) -> f64 {
 
 /// Each retainer's contact (11)-(16) at the recorded positions `at`, with the modal velocities v
 /// and the spin `speed`.
+#[inline(always)]
 fn retainer_contacts(p: &Plant, speed: f64, v: [&[f64]; 2], at: Hold, w: &mut Work) {
     let first = 2 * p.radial.len();
     let [y, z] = if at == Hold::Start { &w.section_start } else { &w.section_end };
@@ -771,6 +788,7 @@ fn retainer_contacts(p: &Plant, speed: f64, v: [&[f64]; 2], at: Hold, w: &mut Wo
 }
 
 /// Marks the retainers the contacts touch, counting each new touchdown.
+#[inline(always)]
 fn note_contacts(s: &mut State, contacts: &[Contact]) {
     for (j, c) in contacts.iter().enumerate() {
         let touching = c.normal > 0.0;
@@ -783,6 +801,7 @@ fn note_contacts(s: &mut State, contacts: &[Contact]) {
 
 /// Gravity, seals, inner damping, imbalance, base acceleration, external loads and the weakened element's change
 /// (the support return is in the linear flow, the gyroscopic forces in [`gyroscopic_turn`]).
+#[inline(always)]
 fn rotor_forces(p: &Plant, s: &State, inp: &Inputs, tun: &Tunables, w: &mut Work) {
     let omega = s.speed;
     if let Some(coupling) = &p.coupling {
@@ -845,6 +864,7 @@ fn add_imbalance_weight_and_base(p: &Plant, i: Imbalance, [base_y, base_z]: [f64
 }
 
 /// Adds (E - G) a and (E - G) b, recomputed only when the positions changed since the last time.
+#[inline(always)]
 fn add_coupling(coupling: &super::Square, s: &State, w: &mut Work) {
     let [at_a, at_b] = &mut w.coupling_at;
     let [force_a, force_b] = &mut w.coupling_force;
@@ -861,6 +881,7 @@ fn add_coupling(coupling: &super::Square, s: &State, w: &mut Work) {
     }
 }
 
+#[inline(always)]
 fn axial_forces(p: &Plant, s: &State, magnets: MagnetForces, w: &mut Work) {
     let n = 4 * p.radial.len();
     for (j, a) in p.axial.iter().enumerate() {

@@ -93,6 +93,7 @@ impl LinearFlow {
     /// less the (not yet known) end acceleration's share, which [`LinearFlow::finish`] adds.
     /// `x`, `y`, `z` are scratch vectors of the mode count.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub fn advance(&self, q: &mut [f64], v: &mut [f64], g: &[f64], h: f64, cache: &mut FlowCache, x: &mut [f64], y: &mut [f64], z: &mut [f64]) {
         self.refresh(cache, h);
         match &self.vectors {
@@ -111,6 +112,7 @@ impl LinearFlow {
     }
 
     /// Adds the end acceleration g1's share s g1 / 2 to the velocities (after [`LinearFlow::advance`]).
+    #[inline(always)]
     pub fn finish(&self, v: &mut [f64], g: &[f64], cache: &FlowCache, z: &mut [f64]) {
         match &self.vectors {
             None => {
@@ -164,6 +166,7 @@ impl LinearFlow {
 }
 
 /// (q, v) <- [[c, s/w], [-w s, c]] (q, v) plus the held acceleration's response, per component.
+#[inline(always)]
 fn turn(q: &mut [f64], v: &mut [f64], g: &[f64], cache: &FlowCache) {
     let n = q.len();
     let (v, g, c, s_over_w, w_s, forced, half_s) = (&mut v[..n], &g[..n], &cache.c[..n], &cache.s_over_w[..n], &cache.w_s[..n], &cache.forced[..n], &cache.half_s[..n]);

@@ -438,6 +438,7 @@ impl Plant {
 
     /// The displacements (y, z) of every section of [`Plant::section_rows_t`] into `y`, `z`
     /// ([`Plant::section_columns`] long).
+    #[inline(always)]
     pub fn section_displacements(&self, s: &State, y: &mut [f64], z: &mut [f64]) {
         y.fill(0.0);
         z.fill(0.0);
