@@ -272,6 +272,9 @@ struct CoilLanes {
     rate: Vec<f64>,
     /// Whether the held values are those of the displacements `held`.
     held_valid: bool,
+    /// The first magnet when the lanes' magnets are consecutive (all the bearings of a bank in
+    /// order, as usual), so that gathering and scattering them are slice copies.
+    first: Option<usize>,
 }
 
 impl CoilLanes {
@@ -287,6 +290,7 @@ impl CoilLanes {
     /// Rounds the lanes up to whole registers with empty lanes (no force, unit gaps, inductance
     /// and resistance, so that their arithmetic stays finite); returns the lane count.
     fn pad(&mut self) -> usize {
+        self.first = self.magnet.windows(2).all(|pair| pair[1] == pair[0] + 1).then(|| self.magnet.first().copied()).flatten();
         let lanes = self.magnet.len().next_multiple_of(REGISTER);
         let constants = [(&mut self.s, 1.0), (&mut self.s0, 1.0), (&mut self.inverse_l0_s, 1.0), (&mut self.resistance, 1.0), (&mut self.force_constant, 0.0)];
         let held = [(&mut self.held, 0.0), (&mut self.inverse_inductance, 1.0), (&mut self.force_coefficient, 0.0), (&mut self.rate, 1.0)];
@@ -299,16 +303,19 @@ impl CoilLanes {
     /// The coils held with the rotor displaced by `y` towards each magnet; returns whether they
     /// changed (a step's start holds them where the last step's end did).
     fn hold_at(&mut self, y: &[f64]) -> bool {
-        let mut same = self.held_valid;
-        for (held, &m) in self.held.iter_mut().zip(&self.magnet) {
-            same &= *held == y[m];
-            *held = y[m];
-        }
+        let n = self.magnet.len();
+        let same = self.held_valid
+            && match self.first {
+                Some(m) => self.held[..n] == y[m..m + n],
+                None => self.magnet.iter().zip(&self.held).all(|(&m, &held)| held == y[m]),
+            };
         if same {
             return false;
         }
+        let mut held = std::mem::take(&mut self.held);
+        self.gather(y, &mut held);
+        self.held = held;
         self.held_valid = true;
-        let n = self.magnet.len();
         hold_lanes(
             &self.held[..n],
             [&self.s[..n], &self.s0[..n], &self.inverse_l0_s[..n], &self.resistance[..n], &self.force_constant[..n]],
@@ -317,6 +324,32 @@ impl CoilLanes {
             &mut self.rate[..n],
         );
         true
+    }
+
+    /// Each lane's entry of `values` (one per magnet) into `lanes`.
+    #[inline(always)]
+    fn gather(&self, values: &[f64], lanes: &mut [f64]) {
+        match self.first {
+            Some(m) => lanes[..self.magnet.len()].copy_from_slice(&values[m..m + self.magnet.len()]),
+            None => {
+                for (lane, &m) in lanes.iter_mut().zip(&self.magnet) {
+                    *lane = values[m];
+                }
+            }
+        }
+    }
+
+    /// Each lane of `lanes` back into its magnet's entry of `values`.
+    #[inline(always)]
+    fn scatter(&self, lanes: &[f64], values: &mut [f64]) {
+        match self.first {
+            Some(m) => values[m..m + self.magnet.len()].copy_from_slice(&lanes[..self.magnet.len()]),
+            None => {
+                for (&lane, &m) in lanes.iter().zip(&self.magnet) {
+                    values[m] = lane;
+                }
+            }
+        }
     }
 }
 
@@ -380,13 +413,11 @@ impl ClockedBank {
 
     /// The bank's magnets at their state now.
     fn load_state(&mut self, s: &State, inp: &Inputs) {
-        let n = self.coils.magnet.len();
-        let (flux, level, last_error, command) = (&mut self.flux[..n], &mut self.level[..n], &mut self.last_error[..n], &mut self.command[..n]);
-        for (k, &m) in self.coils.magnet.iter().enumerate() {
-            flux[k] = s.flux[m];
-            level[k] = s.level[m].sign();
-            last_error[k] = s.last_error[m];
-            command[k] = inp.current_command[m];
+        self.coils.gather(&s.flux, &mut self.flux);
+        self.coils.gather(&s.last_error, &mut self.last_error);
+        self.coils.gather(&inp.current_command, &mut self.command);
+        for (level, &m) in self.level.iter_mut().zip(&self.coils.magnet) {
+            *level = s.level[m].sign();
         }
     }
 
@@ -443,18 +474,16 @@ impl ClockedBank {
         let half_over_duration = 0.5 / duration;
         for (k, &m) in self.coils.magnet.iter().enumerate() {
             w.mean_magnet_force[m] = force_coefficient[k] * twice_integral[k] * half_over_duration;
-            w.voltage[m] = voltage[k];
         }
+        self.coils.scatter(voltage, &mut w.voltage);
     }
 
     /// Back into the state: flux, level, last error.
     fn store_state(&self, s: &mut State) {
-        let n = self.coils.magnet.len();
-        let (flux, level, last_error) = (&self.flux[..n], &self.level[..n], &self.last_error[..n]);
-        for (k, &m) in self.coils.magnet.iter().enumerate() {
-            s.flux[m] = flux[k];
-            s.level[m] = Level::from_sign(level[k]);
-            s.last_error[m] = last_error[k];
+        self.coils.scatter(&self.flux, &mut s.flux);
+        self.coils.scatter(&self.last_error, &mut s.last_error);
+        for (&level, &m) in self.level.iter().zip(&self.coils.magnet) {
+            s.level[m] = Level::from_sign(level);
         }
     }
 }
@@ -594,25 +623,19 @@ impl ContinuousBank {
 
     /// The lanes' flux and command now.
     fn load_state(&mut self, s: &State, inp: &Inputs) {
-        for (k, &m) in self.coils.magnet.iter().enumerate() {
-            self.flux[k] = s.flux[m];
-            self.command[k] = inp.current_command[m];
-        }
+        self.coils.gather(&s.flux, &mut self.flux);
+        self.coils.gather(&inp.current_command, &mut self.command);
     }
 
     /// Each magnet's voltage and mean force.
     fn store_forces(&self, voltage: &mut [f64], mean_force: &mut [f64]) {
-        for (k, &m) in self.coils.magnet.iter().enumerate() {
-            voltage[m] = self.voltage[k];
-            mean_force[m] = self.mean_force[k];
-        }
+        self.coils.scatter(&self.voltage, voltage);
+        self.coils.scatter(&self.mean_force, mean_force);
     }
 
     /// Back into the state: the flux.
     fn store_state(&self, s: &mut State) {
-        for (k, &m) in self.coils.magnet.iter().enumerate() {
-            s.flux[m] = self.flux[k];
-        }
+        self.coils.scatter(&self.flux, &mut s.flux);
     }
 }
 
