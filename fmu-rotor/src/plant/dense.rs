@@ -87,6 +87,7 @@ impl Square {
 /// out_x += sx A^T x and out_y += sy A^T y for the row-major matrix A of `data` with `columns`
 /// columns (and x.len() rows): out_j += s sum_i x_i A_ij, each block of four columns summed over
 /// the rows in registers (with AVX where the processor has it), then added to out.
+#[inline(always)]
 pub fn add_transposed_products(data: &[f64], columns: usize, scale: [f64; 2], x: [&[f64]; 2], out: [&mut [f64]; 2]) {
     let rows = x[0].len().min(x[1].len());
     assert!(data.len() >= rows * columns && out[0].len() >= columns && out[1].len() >= columns, "matrix and vector sizes");
@@ -145,6 +146,7 @@ mod avx {
     /// The processor must have AVX; `data` holds rows x columns values, x and y `rows`, the
     /// outputs `columns`.
     #[target_feature(enable = "avx")]
+    #[inline]
     pub unsafe fn add_transposed_products(data: &[f64], rows: usize, columns: usize, [sx, sy]: [f64; 2], [x, y]: [&[f64]; 2], [out_x, out_y]: [&mut [f64]; 2]) {
         let blocks = columns / super::BLOCK;
         let (p, px, py) = (data.as_ptr(), x.as_ptr(), y.as_ptr());
