@@ -699,6 +699,7 @@ fn delayed_command(ring: &mut [f64], command: f64, tick: u64) -> f64 {
 /// T1 dYs/dt + Ys = Y over dt for Y linear in time from its start to its end value (exact):
 /// Ys(t) = Y(t) - T1 slope + (Ys(0) - Y(0) + T1 slope) exp(-t / T1), with exp(-dt / T1) of each
 /// channel cached for the step length.
+#[inline(always)]
 pub fn advance_sensors(p: &Plant, s: &mut State, dt: f64, w: &mut Work) {
     if w.sensor_step != dt {
         for (d, &lag) in w.sensor_decay.iter_mut().zip(&w.sensor_lag) {

@@ -517,37 +517,52 @@ fn turn_velocities(p: &Plant, dynamic: usize, angle: f64, [va, vb]: [&mut [f64];
 }
 
 /// sin and cos of the angles `angle` lambda_j into `sin`, `cos`: below 0.25 rad (the gyroscopic
-/// turns of a step are far smaller) by their Taylor series to x^15 and x^16, whose remainder
-/// (below 1e-24) is far under a rounding error, at a fraction of the library's cost and in vector
-/// lanes (compiled also for AVX2, chosen at run time: the same arithmetic, so the same results);
-/// beyond, the library's.
+/// turns of a step are far smaller) by their Taylor series, with as many terms as the largest
+/// angle needs for a remainder below 1e-17 of the value ([`series_terms`]), at a fraction of the
+/// library's cost and in vector lanes (compiled also for AVX2, chosen at run time: the same
+/// arithmetic, so the same results); beyond, the library's.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn turn_factors(angle: f64, lambda: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     let n = lambda.len();
     let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
-    if lambda.iter().any(|l| (angle * l).abs() >= SERIES_LIMIT) {
-        for j in 0..n {
-            (sin[j], cos[j]) = (angle * lambda[j]).sin_cos();
-        }
-        return;
-    }
-    for j in 0..n {
-        (sin[j], cos[j]) = series_sin_cos(angle * lambda[j]);
+    let largest = lambda.iter().fold(0.0, |m: f64, l| m.max((angle * l).abs()));
+    match series_terms(largest) {
+        Some(3) => each_sin_cos(angle, lambda, sin, cos, series_sin_cos::<3>),
+        Some(4) => each_sin_cos(angle, lambda, sin, cos, series_sin_cos::<4>),
+        Some(_) => each_sin_cos(angle, lambda, sin, cos, series_sin_cos::<5>),
+        None => each_sin_cos(angle, lambda, sin, cos, f64::sin_cos),
     }
 }
 
-/// The largest angle of [`series_sin_cos`] (rad).
-const SERIES_LIMIT: f64 = 0.25;
-
-/// sin and cos of |x| < [`SERIES_LIMIT`] by Horner in x^2: sin = x (1 - x^2 / (2 3) (1 - x^2 /
-/// (4 5) (1 - ...))), cos = 1 - x^2 / (1 2) (1 - x^2 / (3 4) (1 - ...)).
+/// (sin, cos) = `sin_cos`(angle lambda_j) for every j.
 #[inline(always)]
-fn series_sin_cos(x: f64) -> (f64, f64) {
-    const SIN: [f64; 7] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0, 1.0 / 156.0, 1.0 / 210.0];
-    const COS: [f64; 7] = [1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0, 1.0 / 182.0, 1.0 / 240.0];
+fn each_sin_cos(angle: f64, lambda: &[f64], sin: &mut [f64], cos: &mut [f64], sin_cos: impl Fn(f64) -> (f64, f64)) {
+    for ((&l, s), c) in lambda.iter().zip(sin.iter_mut()).zip(cos.iter_mut()) {
+        (*s, *c) = sin_cos(angle * l);
+    }
+}
+
+/// The terms [`series_sin_cos`] needs for |x| up to `largest`: the first term left out of sin, x^(2T
+/// + 3) / (2T + 3)!, stays below 1e-17 of x (half a unit in the last place is 1.1e-16; cos's
+/// remainder is smaller still); None beyond 0.25 rad.
+fn series_terms(largest: f64) -> Option<usize> {
+    match largest {
+        x if x < 0.03 => Some(3),
+        x if x < 0.1 => Some(4),
+        x if x < 0.25 => Some(5),
+        _ => None,
+    }
+}
+
+/// sin and cos of a small x by Horner in x^2 with T factors: sin = x (1 - x^2 / (2 3) (1 - x^2 /
+/// (4 5) (1 - ...))) to x^(2T + 1), cos = 1 - x^2 / (1 2) (1 - x^2 / (3 4) (1 - ...)) to x^(2T + 2).
+#[inline(always)]
+fn series_sin_cos<const T: usize>(x: f64) -> (f64, f64) {
+    const SIN: [f64; 5] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0];
+    const COS: [f64; 5] = [1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0];
     let x2 = x * x;
     let (mut sin, mut cos) = (1.0, 1.0);
-    for k in (0..7).rev() {
+    for k in (0..T).rev() {
         sin = 1.0 - x2 * SIN[k] * sin;
         cos = 1.0 - x2 * COS[k] * cos;
     }
@@ -934,13 +949,19 @@ mod tests {
 
     #[test]
     fn series_sin_cos_matches_the_library_to_rounding() {
-        for i in -1000..=1000 {
-            let x = 0.2499 * i as f64 / 1000.0 + 1e-7 * (i as f64).sin();
-            let (s, c) = super::series_sin_cos(x);
-            let (s0, c0) = x.sin_cos();
-            assert!((s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs(), "sin {x}: {s} vs {s0}");
-            assert!((c - c0).abs() <= 2.0 * f64::EPSILON, "cos {x}: {c} vs {c0}");
-            assert!((s * s + c * c - 1.0).abs() <= 4.0 * f64::EPSILON, "rotation at {x}");
+        // Each number of terms over the range series_terms gives it, up to its limit.
+        let series: [(fn(f64) -> (f64, f64), f64); 3] = [(super::series_sin_cos::<3>, 0.03), (super::series_sin_cos::<4>, 0.1), (super::series_sin_cos::<5>, 0.25)];
+        for (sin_cos, limit) in series {
+            assert!(super::series_terms(0.9999 * limit).is_some() && super::series_terms(limit) != super::series_terms(0.9999 * limit));
+            for i in -1000..=1000 {
+                let x = 0.9999 * limit * i as f64 / 1000.0 + 1e-7 * limit * (i as f64).sin();
+                let (s, c) = sin_cos(x);
+                let (s0, c0) = x.sin_cos();
+                assert!((s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs(), "sin {x}: {s} vs {s0}");
+                assert!((c - c0).abs() <= 2.0 * f64::EPSILON, "cos {x}: {c} vs {c0}");
+                assert!((s * s + c * c - 1.0).abs() <= 4.0 * f64::EPSILON, "rotation at {x}");
+            }
         }
+        assert_eq!(super::series_terms(0.25), None);
     }
 }
