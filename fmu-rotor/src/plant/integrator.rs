@@ -72,10 +72,14 @@ pub struct Work {
     /// The rotation angle phi last evaluated and its sine and cosine (a step's start has the angle of
     /// the last step's end).
     spin_trig: (f64, (f64, f64)),
-    /// The coupling forces (E - G) a and (E - G) b, and the positions they were computed at (they
-    /// hold from one step's end to the next step's start, where the rotor has not moved).
-    coupling_at: [Vec<f64>; 2],
+    /// A count of the rotor's positions: each drift, and each change of the state from outside,
+    /// makes new ones.
+    positions: u64,
+    /// The coupling forces (E - G) a and (E - G) b, and the positions (of `positions`) they were
+    /// computed at: they hold from one step's end to the next step's start, where the rotor has
+    /// not moved.
     coupling_force: [Vec<f64>; 2],
+    coupling_at: Option<u64>,
     /// The linear flows' trigonometric factors of the last step length, per configuration and plane.
     flow_cache: Vec<[FlowCache; 2]>,
     /// The length of the last mechanical step (s; part of the FMU state, so that a restored
@@ -144,8 +148,9 @@ impl Work {
             end_recorded: false,
             remainder: [vec![0.0; radial_force.len() / 2], vec![0.0; radial_force.len() / 2]],
             spin_trig: (f64::NAN, (0.0, 0.0)),
-            coupling_at: [vec![f64::NAN; modes], vec![f64::NAN; modes]],
+            positions: 0,
             coupling_force: [vec![0.0; modes], vec![0.0; modes]],
+            coupling_at: None,
             flow_cache: Vec::new(),
             last_step: f64::NAN,
             gyro_angle: (f64::NAN, 0),
@@ -178,6 +183,7 @@ impl Work {
         }
         self.end_recorded = false;
         self.outputs_due = true;
+        self.positions += 1;
     }
 
     /// The step length h, or the last step's if h differs from it by round-off only: a master's
@@ -206,6 +212,7 @@ impl Work {
     pub fn state_changed(&mut self) {
         self.end_recorded = false;
         self.outputs_due = true;
+        self.positions += 1;
     }
 
     pub fn new(p: &Plant) -> Work {
@@ -591,6 +598,7 @@ fn drift(p: &Plant, s: &mut State, ramp: Option<SpeedRamp>, t0: f64, h: f64, w: 
     for (j, a) in p.axial.iter().enumerate() {
         w.start_axial[j] = w.axial_force[j] / a.mass;
     }
+    w.positions += 1;
     flow_a.advance(&mut s.a, &mut s.va, &w.start_a, h, cache_a, &mut w.xa, &mut w.xb, &mut w.xc);
     flow_b.advance(&mut s.b, &mut s.vb, &w.start_b, h, cache_b, &mut w.xa, &mut w.xb, &mut w.xc);
     for (j, x) in s.axial.iter_mut().enumerate() {
@@ -881,14 +889,12 @@ fn add_imbalance_weight_and_base(p: &Plant, i: Imbalance, [base_y, base_z]: [f64
 /// Adds (E - G) a and (E - G) b, recomputed only when the positions changed since the last time.
 #[inline(always)]
 fn add_coupling(coupling: &super::Square, s: &State, w: &mut Work) {
-    let [at_a, at_b] = &mut w.coupling_at;
     let [force_a, force_b] = &mut w.coupling_force;
-    if at_a != &s.a || at_b != &s.b {
+    if w.coupling_at != Some(w.positions) {
         force_a.fill(0.0);
         force_b.fill(0.0);
         coupling.symmetric_mul_add2([1.0, 1.0], &s.a, &s.b, force_a, force_b);
-        at_a.copy_from_slice(&s.a);
-        at_b.copy_from_slice(&s.b);
+        w.coupling_at = Some(w.positions);
     }
     for ((ga, gb), (fa, fb)) in w.ga.iter_mut().zip(w.gb.iter_mut()).zip(force_a.iter().zip(force_b.iter())) {
         *ga += fa;
