@@ -476,8 +476,8 @@ fn turn_angle(p: &Plant, s: &State, h: f64) -> f64 {
     2.0 * s.speed / p.modal_mass * h
 }
 
-/// The modal velocities themselves: the pending half turn of the last step applied (the outputs
-/// at a communication point that depend on velocities call this; inside a step there is none).
+/// The modal velocities themselves: the pending half turn of the last step applied (for a force
+/// evaluation that reads velocities, and before a turn over other modes).
 #[inline(always)]
 pub fn velocities(p: &Plant, s: &mut State, w: &mut Work) {
     let angle = std::mem::take(&mut s.pending_turn);
