@@ -42,7 +42,7 @@ unsafe fn with_instance<M: CoSimModel>(c: fmi2Component, func: &str, mask: Mask,
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         let phase = instance.phase();
         if !mask.allows(phase) {
-            return Err(Fail::Usage(format!("illegal call sequence: not allowed in state {phase:?}")));
+            return Err(illegal_call(phase));
         }
         body(instance)
     }));
@@ -53,6 +53,13 @@ unsafe fn with_instance<M: CoSimModel>(c: fmi2Component, func: &str, mask: Mask,
     };
     let report = catch_unwind(AssertUnwindSafe(|| report(&mut *instance, func, failure)));
     report.unwrap_or(Status::Error)
+}
+
+/// The refusal of a call the state machine does not allow in `phase`.
+#[cold]
+#[inline(never)]
+fn illegal_call(phase: Phase) -> Fail {
+    Fail::Usage(format!("illegal call sequence: not allowed in state {phase:?}"))
 }
 
 /// Logs a failure and moves the instance to the state it calls for.
@@ -75,34 +82,44 @@ fn report<M: CoSimModel>(instance: &mut Instance<M>, func: &str, failure: Fail) 
     }
 }
 
-fn check_len<T>(n: usize, what: &str) -> Result<(), Fail> {
-    if n.checked_mul(size_of::<T>().max(1)).is_some_and(|b| b <= isize::MAX as usize) {
-        Ok(())
+/// Whether `n` elements of `T` fit in one slice.
+#[inline]
+fn fits<T>(n: usize) -> bool {
+    n.checked_mul(size_of::<T>().max(1)).is_some_and(|b| b <= isize::MAX as usize)
+}
+
+/// Why a master's array of `n` elements is refused: too long, or null. Kept off the path of
+/// accepted calls.
+#[cold]
+#[inline(never)]
+fn bad_array<T>(what: &str, n: usize) -> Fail {
+    if fits::<T>(n) {
+        Fail::Usage(format!("{what} is a null pointer (n = {n})"))
     } else {
-        Err(Fail::Usage(format!("{what}: length {n} is too large")))
+        Fail::Usage(format!("{what}: length {n} is too large"))
     }
 }
 
 /// `n` elements from a master's array; empty for `n == 0` whatever the pointer.
+#[inline]
 unsafe fn input<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Fail> {
     if n == 0 {
         return Ok(&[]);
     }
-    check_len::<T>(n, what)?;
-    if p.is_null() {
-        return Err(Fail::Usage(format!("{what} is a null pointer (n = {n})")));
+    if p.is_null() || !fits::<T>(n) {
+        return Err(bad_array::<T>(what, n));
     }
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
 /// `n` writable elements of a master's array; empty for `n == 0` whatever the pointer.
+#[inline]
 unsafe fn output<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], Fail> {
     if n == 0 {
         return Ok(&mut []);
     }
-    check_len::<T>(n, what)?;
-    if p.is_null() {
-        return Err(Fail::Usage(format!("{what} is a null pointer (n = {n})")));
+    if p.is_null() || !fits::<T>(n) {
+        return Err(bad_array::<T>(what, n));
     }
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }

@@ -43,6 +43,30 @@ fn compact(x: f64) -> String {
     }
 }
 
+/// The refusal of a communication step size that is not positive and finite.
+#[cold]
+fn bad_step_size(step: f64) -> Fail {
+    Fail::Usage(format!("communicationStepSize {step} must be positive and finite"))
+}
+
+/// The refusal of a communication step longer than the model's limit.
+#[cold]
+fn step_too_long(step: f64, limit: f64) -> Fail {
+    Fail::Usage(format!(
+        "communicationStepSize {} s exceeds this model's limit of {} s per fmi2DoStep (which keeps a call's time bounded): take shorter steps",
+        compact(step),
+        compact(limit)
+    ))
+}
+
+/// The refusal of a `currentCommunicationPoint` that does not continue the last one.
+#[cold]
+fn discontinuous(current: f64, expected: f64, tolerance: f64) -> Fail {
+    Fail::Usage(format!(
+        "currentCommunicationPoint {current} does not continue the last communication point {expected} (tolerance {tolerance:e})"
+    ))
+}
+
 /// An FMU instance: its logger, state machine, model and bookkeeping.
 pub struct Instance<M: CoSimModel> {
     pub(crate) log: Log,
@@ -140,11 +164,9 @@ impl<M: CoSimModel> Instance<M> {
     }
 
     /// Every reference of a get must name a variable of type `t`.
+    #[inline]
     fn check_get(&self, t: VarType, vrs: &[u32]) -> Result<(), Fail> {
-        for &vr in vrs {
-            self.vars.check_get(t, vr).map_err(Fail::Usage)?;
-        }
-        Ok(())
+        self.vars.check_gets(t, vrs).map_err(Fail::Usage)
     }
 
     /// fmi2GetReal (spec 2.1.7).
@@ -189,6 +211,7 @@ impl<M: CoSimModel> Instance<M> {
     }
 
     /// Checks every element of a set first, so that a rejected call changes nothing.
+    #[inline]
     fn check_set<T: Copy>(&self, vrs: &[u32], values: &[T], check: impl Fn(&VariableIndex, u32, T, Phase) -> Result<(), String>) -> Result<(), Fail> {
         for (&vr, &value) in vrs.iter().zip(values) {
             check(&self.vars, vr, value, self.core.phase).map_err(Fail::Usage)?;
@@ -251,22 +274,16 @@ impl<M: CoSimModel> Instance<M> {
     /// model's [`CoSimModel::max_step_size`].
     pub(crate) fn do_step(&mut self, current: f64, step: f64) -> Res {
         if !(step > 0.0 && step.is_finite()) {
-            return Err(Fail::Usage(format!("communicationStepSize {step} must be positive and finite")));
+            return Err(bad_step_size(step));
         }
         let limit = self.model.max_step_size();
         if step > limit {
-            return Err(Fail::Usage(format!(
-                "communicationStepSize {} s exceeds this model's limit of {} s per fmi2DoStep (which keeps a call's time bounded): take shorter steps",
-                compact(step),
-                compact(limit)
-            )));
+            return Err(step_too_long(step, limit));
         }
         let expected = self.core.time;
         let tolerance = communication_point_tolerance(expected);
         if !current.is_finite() || (current - expected).abs() > tolerance {
-            return Err(Fail::Usage(format!(
-                "currentCommunicationPoint {current} does not continue the last communication point {expected} (tolerance {tolerance:e})"
-            )));
+            return Err(discontinuous(current, expected, tolerance));
         }
         let outcome = self.model.do_step(current, step, &LogSink::new(&self.log));
         self.step_outcome(outcome, current + step)

@@ -46,6 +46,9 @@ impl Phase {
 pub struct Mask(u16);
 
 impl Mask {
+    /// The empty set.
+    pub const NONE: Mask = Mask(0);
+
     const fn of(phases: &[Phase]) -> Mask {
         let mut bits = 0;
         let mut i = 0;

@@ -24,7 +24,7 @@ pub struct VarInfo {
 /// The checks of one variable, precomputed from its [`VarInfo`].
 #[derive(Debug, Clone, Copy)]
 struct Slot {
-    /// Position of the variable's [`VarInfo`].
+    /// Position of the variable's [`VarInfo`]; [`Slot::ABSENT`] has none.
     var: usize,
     /// The phases in which the variable may be set ([`VariableIndex::may_set`]).
     settable: Mask,
@@ -35,6 +35,10 @@ struct Slot {
 }
 
 impl Slot {
+    /// A reference that names no variable: never settable, so a set is refused before its
+    /// range is looked at.
+    const ABSENT: Slot = Slot { var: usize::MAX, settable: Mask::NONE, min: f64::MAX, max: f64::MIN };
+
     fn new(var: usize, info: &VarInfo) -> Slot {
         Slot {
             var,
@@ -44,10 +48,21 @@ impl Slot {
         }
     }
 
+    #[inline]
+    fn is_present(&self) -> bool {
+        self.var != usize::MAX
+    }
+
     /// Whether `value` is a finite number inside the variable's range.
     #[inline]
     fn in_range(&self, value: f64) -> bool {
         self.min <= value && value <= self.max
+    }
+
+    /// Whether a set of `value` in `phase` passes every check.
+    #[inline]
+    fn accepts(&self, phase: Phase, value: f64) -> bool {
+        self.settable.allows(phase) && self.in_range(value)
     }
 }
 
@@ -55,66 +70,56 @@ impl Slot {
 #[derive(Debug, Clone)]
 pub struct VariableIndex {
     /// Per type, in the order of [`type_slot`].
-    by_type: [TypeTable; 4],
+    by_type: [SlotTable; 4],
     vars: Vec<VarInfo>,
 }
 
-/// The variables of one type: value reference -> position in `slots`.
+/// Value reference -> [`Slot`] for one type: a table indexed by the reference when the
+/// references are dense (one bounds check and one load per get or set, the usual case:
+/// references numbered from 0), else a sorted list searched by bisection.
 #[derive(Debug, Clone)]
-struct TypeTable {
-    refs: RefLookup,
-    slots: Vec<Slot>,
+enum SlotTable {
+    /// `table[vr]`, [`Slot::ABSENT`] where no variable has the reference.
+    Dense(Vec<Slot>),
+    Sorted(Vec<(u32, Slot)>),
 }
 
-impl TypeTable {
-    /// `vars` are the positions of this type's variables in the [`VariableIndex`].
-    fn new(vars: Vec<(u32, usize)>, infos: &[VarInfo]) -> TypeTable {
-        let slots = vars.iter().map(|&(_, i)| Slot::new(i, &infos[i])).collect();
-        let refs = vars.iter().enumerate().map(|(k, &(vr, _))| (vr, k)).collect();
-        TypeTable { refs: RefLookup::new(refs), slots }
-    }
-
-    #[inline]
-    fn slot(&self, vr: u32) -> Option<&Slot> {
-        self.refs.get(vr).map(|k| &self.slots[k])
-    }
-
-    #[inline]
-    fn contains(&self, vr: u32) -> bool {
-        self.refs.get(vr).is_some()
-    }
-}
-
-/// Value reference -> table position for one type: a direct table when the references are
-/// dense (one indexing per get or set, the usual case: references numbered from 0), else a
-/// sorted list searched by bisection.
-#[derive(Debug, Clone)]
-enum RefLookup {
-    /// `table[vr]` is the position plus one (0: no variable).
-    Dense(Vec<u32>),
-    Sorted(Vec<(u32, usize)>),
-}
-
-impl RefLookup {
-    fn new(mut pairs: Vec<(u32, usize)>) -> RefLookup {
-        pairs.sort_unstable();
+impl SlotTable {
+    /// The table of one type's variables: `vars` holds (value reference, position in the
+    /// [`VariableIndex`]).
+    fn new(vars: Vec<(u32, usize)>, infos: &[VarInfo]) -> SlotTable {
+        let mut pairs: Vec<(u32, Slot)> = vars.into_iter().map(|(vr, i)| (vr, Slot::new(i, &infos[i]))).collect();
+        pairs.sort_unstable_by_key(|&(vr, _)| vr);
         let largest = pairs.last().map_or(0, |&(vr, _)| vr as usize);
-        if largest <= 16 * pairs.len() + 1024 {
-            let mut table = vec![0u32; largest + 1];
-            for &(vr, i) in &pairs {
-                table[vr as usize] = i as u32 + 1;
-            }
-            RefLookup::Dense(table)
-        } else {
-            RefLookup::Sorted(pairs)
+        if largest > 16 * pairs.len() + 1024 {
+            return SlotTable::Sorted(pairs);
+        }
+        let mut table = vec![Slot::ABSENT; largest + 1];
+        for (vr, slot) in pairs {
+            table[vr as usize] = slot;
+        }
+        SlotTable::Dense(table)
+    }
+
+    #[inline]
+    fn get(&self, vr: u32) -> Option<&Slot> {
+        match self {
+            SlotTable::Dense(table) => table.get(vr as usize).filter(|slot| slot.is_present()),
+            SlotTable::Sorted(pairs) => pairs.binary_search_by_key(&vr, |&(r, _)| r).ok().map(|k| &pairs[k].1),
         }
     }
 
     #[inline]
-    fn get(&self, vr: u32) -> Option<usize> {
+    fn contains(&self, vr: u32) -> bool {
+        self.get(vr).is_some()
+    }
+
+    /// Whether a set of `value` to `vr` in `phase` passes every check ([`Slot::accepts`]).
+    #[inline]
+    fn accepts(&self, vr: u32, phase: Phase, value: f64) -> bool {
         match self {
-            RefLookup::Dense(table) => table.get(vr as usize).and_then(|&i| i.checked_sub(1)).map(|i| i as usize),
-            RefLookup::Sorted(pairs) => pairs.binary_search_by_key(&vr, |&(r, _)| r).ok().map(|k| pairs[k].1),
+            SlotTable::Dense(table) => table.get(vr as usize).is_some_and(|slot| slot.accepts(phase, value)),
+            SlotTable::Sorted(_) => self.get(vr).is_some_and(|slot| slot.accepts(phase, value)),
         }
     }
 }
@@ -159,13 +164,13 @@ impl VariableIndex {
                 max,
             });
         }
-        let by_type = refs.map(|r| TypeTable::new(r, &vars));
+        let by_type = refs.map(|r| SlotTable::new(r, &vars));
         VariableIndex { by_type, vars }
     }
 
     #[inline]
     fn slot(&self, t: VarType, vr: u32) -> Option<&Slot> {
-        self.by_type[type_slot(t)].slot(vr)
+        self.by_type[type_slot(t)].get(vr)
     }
 
     /// The variable of type `t` with value reference `vr`, or an error naming the reference.
@@ -182,6 +187,22 @@ impl VariableIndex {
         if self.by_type[type_slot(t)].contains(vr) {
             return Ok(());
         }
+        self.refuse_get(t, vr)
+    }
+
+    /// A get of the variables of type `t` with references `vrs`: all must exist.
+    #[inline]
+    pub fn check_gets(&self, t: VarType, vrs: &[u32]) -> Result<(), String> {
+        let table = &self.by_type[type_slot(t)];
+        match vrs.iter().find(|&&vr| !table.contains(vr)) {
+            None => Ok(()),
+            Some(&vr) => self.refuse_get(t, vr),
+        }
+    }
+
+    /// Why a get is refused.
+    #[cold]
+    fn refuse_get(&self, t: VarType, vr: u32) -> Result<(), String> {
         self.get(t, vr).map(drop)
     }
 
@@ -198,19 +219,19 @@ impl VariableIndex {
     /// ([`Slot::in_range`] is both).
     #[inline]
     pub fn check_set_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
-        match self.slot(VarType::Real, vr) {
-            Some(slot) if slot.settable.allows(phase) && slot.in_range(value) => Ok(()),
-            _ => self.refuse_real(vr, value, phase),
+        if self.by_type[type_slot(VarType::Real)].accepts(vr, phase, value) {
+            return Ok(());
         }
+        self.refuse_real(vr, value, phase)
     }
 
     /// A set of an Integer: as [`VariableIndex::check_set`], and the value in range.
     #[inline]
     pub fn check_set_integer(&self, vr: u32, value: i32, phase: Phase) -> Result<(), String> {
-        match self.slot(VarType::Integer, vr) {
-            Some(slot) if slot.settable.allows(phase) && slot.in_range(f64::from(value)) => Ok(()),
-            _ => self.refuse_integer(vr, value, phase),
+        if self.by_type[type_slot(VarType::Integer)].accepts(vr, phase, f64::from(value)) {
+            return Ok(());
         }
+        self.refuse_integer(vr, value, phase)
     }
 
     /// Why a set of a Boolean or String variable is refused.
@@ -334,12 +355,17 @@ mod tests {
 
     #[test]
     fn value_references_resolve_densely_numbered_or_sparse() {
-        let dense = super::RefLookup::new(vec![(2, 7), (0, 5), (1, 6)]);
-        assert!(matches!(dense, super::RefLookup::Dense(_)));
-        assert_eq!([0, 1, 2, 3, 99].map(|vr| dense.get(vr)), [Some(5), Some(6), Some(7), None, None]);
-        let sparse = super::RefLookup::new(vec![(4_000_000_000, 1), (3, 0), (70_000, 2)]);
-        assert!(matches!(sparse, super::RefLookup::Sorted(_)));
-        assert_eq!([3, 70_000, 4_000_000_000, 4, u32::MAX].map(|vr| sparse.get(vr)), [Some(0), Some(2), Some(1), None, None]);
+        let infos: Vec<VarInfo> = (0..8).map(|_| var(C::Input, V::Continuous, None)).collect();
+        let position = |table: &super::SlotTable, vr: u32| table.get(vr).map(|slot| slot.var);
+        let dense = super::SlotTable::new(vec![(2, 7), (0, 5), (1, 6)], &infos);
+        assert!(matches!(dense, super::SlotTable::Dense(_)));
+        assert_eq!([0, 1, 2, 3, 99].map(|vr| position(&dense, vr)), [Some(5), Some(6), Some(7), None, None]);
+        let sparse = super::SlotTable::new(vec![(4_000_000_000, 1), (3, 0), (70_000, 2)], &infos);
+        assert!(matches!(sparse, super::SlotTable::Sorted(_)));
+        assert_eq!([3, 70_000, 4_000_000_000, 4, u32::MAX].map(|vr| position(&sparse, vr)), [Some(0), Some(2), Some(1), None, None]);
+        let accepted = |table: &super::SlotTable, vr: u32, value: f64| table.accepts(vr, Phase::StepComplete, value);
+        assert_eq!([(0, 0.5), (0, 2.0), (3, 0.0), (99, 0.0)].map(|(vr, x)| accepted(&dense, vr, x)), [true, false, false, false]);
+        assert_eq!([(3, 0.5), (3, 2.0), (4, 0.0), (u32::MAX, 0.0)].map(|(vr, x)| accepted(&sparse, vr, x)), [true, false, false, false]);
     }
 
     #[test]
