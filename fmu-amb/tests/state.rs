@@ -3,6 +3,8 @@
 mod common;
 
 use common::*;
+use fmu_amb::controller::sampler::SamplerState;
+use fmu_amb::controller::Channel;
 use fmu_amb::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -157,5 +159,42 @@ fn the_step_path_does_not_allocate() {
         let after = allocs();
         assert!(acc.is_finite());
         assert_eq!(after - before, 0, "{mode:?}: allocations in the step path");
+    }
+}
+
+/// Every word of a channel's state.
+fn words(ch: &Channel) -> [u64; controller::channel::CHANNEL_STATE_WORDS] {
+    let mut w = [0; controller::channel::CHANNEL_STATE_WORDS];
+    ch.state.write_words(&mut w);
+    w
+}
+
+#[test]
+fn channels_stepped_together_match_channels_stepped_alone() {
+    for (mode, h) in [(ControlMode::Pid, 1e-4), (ControlMode::ForceLaw, 1e-4), (ControlMode::Pid, 3e-5), (ControlMode::ForceLaw, 2.5e-4)] {
+        let mut together = Controller::new(&machine(mode), 0.0);
+        let mut alone: Vec<Channel> = (0..together.len()).map(|i| together.channel(i).clone()).collect();
+        for n in 0..500 {
+            let t = n as f64 * h;
+            if n == 300 {
+                // Out of step: the second channel's clock one sample ahead of the first's, so
+                // that their run is stepped channel by channel from here.
+                let c = together.channel(1).state.clock;
+                let skipped = SamplerState { next_update: c.next_update + 1, next_sample: c.next_sample + 1 };
+                together.channel_mut(1).state.clock = skipped;
+                alone[1].state.clock = skipped;
+            }
+            for (i, ch) in alone.iter_mut().enumerate() {
+                let (y, e) = (signal(t + i as f64 * 1e-3), excitation_signal(t));
+                together.set_sensor(i, y);
+                together.set_excitation(i, e);
+                ch.set_inputs(y, e);
+            }
+            together.do_step(t, h).unwrap();
+            for (i, ch) in alone.iter_mut().enumerate() {
+                ch.do_step(t, h);
+                assert_eq!(words(together.channel(i)), words(ch), "{mode:?}, h = {h}, step {n}, channel {i}");
+            }
+        }
     }
 }

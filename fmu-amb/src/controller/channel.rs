@@ -268,18 +268,24 @@ impl Channel {
         let sampler = self.params.sampler;
         let mut clock = self.state.clock;
         while let Some(ev) = sampler.next_event(&mut clock, t, t_end) {
-            match ev {
-                Event::Update { t_k, .. } => self.update(t_k),
-                Event::Sample { t_k, exact, .. } => {
-                    if !exact && self.state.inexact.is_none() {
-                        self.state.inexact = Some(InexactSampling { t_k, t, h });
-                        self.state.warning_pending = true;
-                    }
-                    self.sample(t_k);
-                }
-            }
+            self.process(ev, t, h);
         }
         self.state.clock = clock;
+    }
+
+    /// One event of the step from `t` to `t + h`.
+    #[inline]
+    fn process(&mut self, ev: Event, t: f64, h: f64) {
+        match ev {
+            Event::Update { t_k, .. } => self.update(t_k),
+            Event::Sample { t_k, exact, .. } => {
+                if !exact && self.state.inexact.is_none() {
+                    self.state.inexact = Some(InexactSampling { t_k, t, h });
+                    self.state.warning_pending = true;
+                }
+                self.sample(t_k);
+            }
+        }
     }
 
     /// The warning about inexact sampling, once (then `None`).
@@ -363,4 +369,24 @@ impl Channel {
         }
         s.out = ChannelOutputs { y_used: y1, i_star, i_cc_plus: ip, i_cc_minus: im };
     }
+}
+
+/// [`Channel::do_step`] of each of `channels`, which must share one sampler: while their clocks
+/// agree (as they do from a common start), the events of the step are found once for all of them.
+/// Channels do not depend on each other, so the order in which their events are processed does
+/// not change any result.
+pub(crate) fn step_together(channels: &mut [Channel], t: f64, h: f64) {
+    let Some(first) = channels.first() else { return };
+    let sampler = first.params.sampler;
+    debug_assert!(channels.iter().all(|ch| ch.params.sampler == sampler));
+    let mut clock = first.state.clock;
+    if channels.iter().any(|ch| ch.state.clock != clock) {
+        channels.iter_mut().for_each(|ch| ch.do_step(t, h));
+        return;
+    }
+    let t_end = t + h;
+    while let Some(ev) = sampler.next_event(&mut clock, t, t_end) {
+        channels.iter_mut().for_each(|ch| ch.process(ev, t, h));
+    }
+    channels.iter_mut().for_each(|ch| ch.state.clock = clock);
 }

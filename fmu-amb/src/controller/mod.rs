@@ -45,6 +45,9 @@ pub struct Controller {
     names: Vec<String>,
     channels: Vec<Channel>,
     t2: f64,
+    /// The ends of the runs of consecutive channels with one sampler (one run when every
+    /// bearing samples at the same t0), stepped together ([`channel::step_together`]).
+    sampler_runs: Vec<usize>,
 }
 
 /// A state buffer that does not fit this controller.
@@ -84,6 +87,13 @@ impl fmt::Display for StepError {
 
 impl std::error::Error for StepError {}
 
+/// The ends of the runs of consecutive `channels` that share one sampler.
+fn sampler_runs(channels: &[Channel]) -> Vec<usize> {
+    let mut ends: Vec<usize> = (1..channels.len()).filter(|&i| channels[i].params.sampler != channels[i - 1].params.sampler).collect();
+    ends.push(channels.len());
+    ends
+}
+
 impl Controller {
     /// Build all channels from a validated configuration, at the start time `t_start`.
     pub fn new(cfg: &ControllerConfig, t_start: f64) -> Self {
@@ -93,7 +103,8 @@ impl Controller {
             names.push(name);
             channels.push(Channel::new(ChannelParams::new(ch, t0, cfg.t2(), cfg.mode()), t_start));
         }
-        Controller { names, channels, t2: cfg.t2() }
+        let sampler_runs = sampler_runs(&channels);
+        Controller { names, channels, t2: cfg.t2(), sampler_runs }
     }
 
     /// Back to the initial state at `t_start` (inputs kept).
@@ -157,8 +168,10 @@ impl Controller {
         if !(t.is_finite() && h.is_finite() && h >= 0.0) {
             return Err(StepError { t, h });
         }
-        for ch in &mut self.channels {
-            ch.do_step(t, h);
+        let mut start = 0;
+        for &end in &self.sampler_runs {
+            channel::step_together(&mut self.channels[start..end], t, h);
+            start = end;
         }
         Ok(())
     }
