@@ -659,7 +659,7 @@ impl AmbFmu {
 
     #[inline]
     fn real_var(&self, vr: u32) -> Result<RealVar, String> {
-        self.table.reals.get(vr as usize).copied().ok_or_else(|| format!("no Real variable {vr}"))
+        self.table.reals.get(vr as usize).copied().ok_or_else(|| no_real(vr))
     }
 
     /// Whether a read of `vrs` includes an output.
@@ -671,6 +671,19 @@ impl AmbFmu {
     fn read(&self, vrs: &[u32], out: &mut [f64], outputs: Option<&Controller>) -> Result<(), String> {
         for (&vr, slot) in vrs.iter().zip(out) {
             *slot = self.value(self.real_var(vr)?, outputs)?;
+        }
+        Ok(())
+    }
+
+    /// [`AmbFmu::read`] of the running controller `ctl`: its outputs, what a master reads every
+    /// communication step, straight from the channels, anything else through [`AmbFmu::value`].
+    fn read_running(&self, vrs: &[u32], out: &mut [f64], ctl: &Controller) -> Result<(), String> {
+        for (&vr, slot) in vrs.iter().zip(out) {
+            *slot = match self.table.reals.get(vr as usize) {
+                Some(&RealVar::Chan(i, q)) if q.is_output() => output_value(ctl, i, q),
+                Some(&v) => self.value(v, Some(ctl))?,
+                None => return Err(no_real(vr)),
+            };
         }
         Ok(())
     }
@@ -785,6 +798,13 @@ impl AmbFmu {
     }
 }
 
+/// The refusal of a reference that names no Real.
+#[cold]
+fn no_real(vr: u32) -> String {
+    format!("no Real variable {vr}")
+}
+
+#[inline]
 fn output_value(ctl: &Controller, i: usize, q: ChanReal) -> f64 {
     let o = ctl.outputs(i);
     match q {
@@ -834,7 +854,7 @@ impl CoSimModel for AmbFmu {
 
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
         match &self.state.controller {
-            Some(ctl) => self.read(vrs, out, Some(ctl)),
+            Some(ctl) => self.read_running(vrs, out, ctl),
             None => self.read_before_initialization(vrs, out),
         }
     }
@@ -846,9 +866,10 @@ impl CoSimModel for AmbFmu {
     fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Refused> {
         for (&vr, &value) in vrs.iter().zip(values) {
             let refused = |reason| Refused { vr, reason };
-            match self.real_var(vr).map_err(refused)? {
-                RealVar::Chan(i, q) if q.is_input() => self.set_input(i, q, value),
-                v => self.set_parameter(v, value).map_err(refused)?,
+            match self.table.reals.get(vr as usize) {
+                Some(&RealVar::Chan(i, q)) if q.is_input() => self.set_input(i, q, value),
+                Some(&v) => self.set_parameter(v, value).map_err(refused)?,
+                None => return Err(refused(no_real(vr))),
             }
         }
         Ok(())
