@@ -273,7 +273,7 @@ impl<M: CoSimModel> Instance<M> {
     /// [`communication_point_tolerance`]; `step` must be positive, finite and within the
     /// model's [`CoSimModel::max_step_size`].
     pub(crate) fn do_step(&mut self, current: f64, step: f64) -> Res {
-        if !(step > 0.0 && step.is_finite()) {
+        if !(step > 0.0 && step < f64::INFINITY) {
             return Err(bad_step_size(step));
         }
         let limit = self.model.max_step_size();
