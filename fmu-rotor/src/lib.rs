@@ -43,6 +43,9 @@ pub struct RotorFmu {
     machine: Machine,
     md: ModelDescription,
     vars: Vec<Var>,
+    /// Whether the variable of each value reference is an output evaluated when read
+    /// ([`Var::is_evaluated_when_read`]).
+    evaluated_when_read: Vec<bool>,
     plant: Plant,
     /// The fixed parameters the plant was built with.
     built_for: Config,
@@ -78,7 +81,8 @@ impl RotorFmu {
         let config = Config::defaults(&machine);
         let plant = build_plant(&machine, &config)?;
         let state = RotorState::initial(&plant, &machine, config.clone());
-        Ok(RotorFmu { machine, md, vars, plant, built_for: config, state, rebuild_error: None, pending_warning: None })
+        let evaluated_when_read = vars.iter().map(|v| v.is_evaluated_when_read()).collect();
+        Ok(RotorFmu { machine, md, vars, evaluated_when_read, plant, built_for: config, state, rebuild_error: None, pending_warning: None })
     }
 
     pub fn plant(&self) -> &Plant {
@@ -374,15 +378,18 @@ impl CoSimModel for RotorFmu {
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
         if !self.initialized() {
             self.prepare_outputs(vrs)?;
-        } else if self.state.work.outputs_due && vrs.iter().any(|&vr| self.var(vr).is_ok_and(Var::is_evaluated_when_read)) {
+        } else if self.state.work.outputs_due && vrs.iter().any(|&vr| self.evaluated_when_read.get(vr as usize) == Some(&true)) {
             let s = &mut self.state;
             outputs_now(&self.plant, &s.plant, &s.tunables, &mut s.work);
         }
         for (&vr, slot) in vrs.iter().zip(out) {
-            match self.vars.get(vr as usize).and_then(|&var| self.real(var)) {
-                Some(value) => *slot = value,
-                None => return Err(format!("value reference {vr} is not a Real")),
-            }
+            // The sensors first: what a controller reads at every communication point.
+            let value = match self.vars.get(vr as usize) {
+                Some(&Var::Sensor(c)) => Some(self.state.sensor_output(c)),
+                Some(&var) => self.real(var),
+                None => None,
+            };
+            *slot = value.ok_or_else(|| format!("value reference {vr} is not a Real"))?;
         }
         Ok(())
     }
@@ -393,6 +400,11 @@ impl CoSimModel for RotorFmu {
 
     fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Refused> {
         for (&vr, &value) in vrs.iter().zip(values) {
+            // The current commands first: what a controller writes at every communication point.
+            if let Some(&Var::CurrentCommand(m)) = self.vars.get(vr as usize) {
+                self.state.inputs.current_command[m] = value;
+                continue;
+            }
             let refused = |reason| Refused { vr, reason };
             let var = self.var(vr).map_err(refused)?;
             match self.state.input_mut(var) {
