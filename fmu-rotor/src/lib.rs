@@ -43,9 +43,6 @@ pub struct RotorFmu {
     machine: Machine,
     md: ModelDescription,
     vars: Vec<Var>,
-    /// Whether the variable of each value reference is an output evaluated when read
-    /// ([`Var::is_evaluated_when_read`]).
-    evaluated_when_read: Vec<bool>,
     plant: Plant,
     /// The fixed parameters the plant was built with.
     built_for: Config,
@@ -81,8 +78,7 @@ impl RotorFmu {
         let config = Config::defaults(&machine);
         let plant = build_plant(&machine, &config)?;
         let state = RotorState::initial(&plant, &machine, config.clone());
-        let evaluated_when_read = vars.iter().map(|v| v.is_evaluated_when_read()).collect();
-        Ok(RotorFmu { machine, md, vars, evaluated_when_read, plant, built_for: config, state, rebuild_error: None, pending_warning: None })
+        Ok(RotorFmu { machine, md, vars, plant, built_for: config, state, rebuild_error: None, pending_warning: None })
     }
 
     pub fn plant(&self) -> &Plant {
@@ -207,7 +203,7 @@ impl RotorFmu {
     }
 
     fn var(&self, vr: u32) -> Result<Var, String> {
-        self.vars.get(vr as usize).copied().ok_or_else(|| format!("no variable with value reference {vr}"))
+        self.vars.get(vr as usize).copied().ok_or_else(|| no_variable(vr))
     }
 
     /// Before initialization the outputs are those of the initial state the parameters give: it is
@@ -221,6 +217,7 @@ impl RotorFmu {
     }
 
     /// The value of a Real: an output, input or parameter.
+    #[inline]
     fn real(&self, var: Var) -> Option<f64> {
         self.output(var).or_else(|| self.state.get_parameter(var, &self.plant))
     }
@@ -268,6 +265,7 @@ impl RotorFmu {
 
     /// The value of an output, if `var` is one: most are read from the state; the displacements
     /// and the energy are computed from the modal coordinates ([`RotorFmu::modal_output`]).
+    #[inline(always)]
     fn output(&self, var: Var) -> Option<f64> {
         let (s, w) = (&self.state.plant, &self.state.work);
         Some(match var {
@@ -294,6 +292,12 @@ impl RotorFmu {
             _ => return None,
         })
     }
+}
+
+/// The refusal of a value reference that names no variable.
+#[cold]
+fn no_variable(vr: u32) -> String {
+    format!("no variable with value reference {vr}")
 }
 
 /// The plant of a machine with the fixed parameters `config` (an elastic connection's stiffness
@@ -378,17 +382,12 @@ impl CoSimModel for RotorFmu {
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
         if !self.initialized() {
             self.prepare_outputs(vrs)?;
-        } else if self.state.work.outputs_due && vrs.iter().any(|&vr| self.evaluated_when_read.get(vr as usize) == Some(&true)) {
+        } else if self.state.work.outputs_due && vrs.iter().any(|&vr| self.vars.get(vr as usize).is_some_and(|v| v.is_evaluated_when_read())) {
             let s = &mut self.state;
             outputs_now(&self.plant, &s.plant, &s.tunables, &mut s.work);
         }
         for (&vr, slot) in vrs.iter().zip(out) {
-            // The sensors first: what a controller reads at every communication point.
-            let value = match self.vars.get(vr as usize) {
-                Some(&Var::Sensor(c)) => Some(self.state.sensor_output(c)),
-                Some(&var) => self.real(var),
-                None => None,
-            };
+            let value = self.vars.get(vr as usize).and_then(|&var| self.real(var));
             *slot = value.ok_or_else(|| format!("value reference {vr} is not a Real"))?;
         }
         Ok(())
@@ -400,13 +399,10 @@ impl CoSimModel for RotorFmu {
 
     fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Refused> {
         for (&vr, &value) in vrs.iter().zip(values) {
-            // The current commands first: what a controller writes at every communication point.
-            if let Some(&Var::CurrentCommand(m)) = self.vars.get(vr as usize) {
-                self.state.inputs.current_command[m] = value;
-                continue;
-            }
             let refused = |reason| Refused { vr, reason };
-            let var = self.var(vr).map_err(refused)?;
+            let Some(&var) = self.vars.get(vr as usize) else {
+                return Err(refused(no_variable(vr)));
+            };
             match self.state.input_mut(var) {
                 Some(input) => *input = value,
                 None => self.set_parameter(var, value).map_err(refused)?,

@@ -154,7 +154,7 @@ impl RotorState {
 
     /// Where an input's value is kept (an input takes any value the generic layer's checks pass,
     /// at any time, with no side effect).
-    #[inline]
+    #[inline(always)]
     pub fn input_mut(&mut self, var: Var) -> Option<&mut f64> {
         let i = &mut self.inputs;
         Some(match var {

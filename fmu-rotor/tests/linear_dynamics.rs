@@ -214,7 +214,7 @@ fn base_acceleration_and_external_force_reach_static_equilibrium() {
         }
         v
     };
-    let matrix = Mat::from_fn(n, n, |i, j| stiffness(i, j));
+    let matrix = Mat::from_fn(n, n, stiffness);
     let load_y = Mat::from_fn(n, 1, |i, _| -accel * p.participation[i]);
     let load_z = Mat::from_fn(n, 1, |i, _| force * p.load_rows[0][i]);
     let lu = matrix.partial_piv_lu();

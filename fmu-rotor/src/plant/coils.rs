@@ -71,7 +71,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, h
             bank.load_state(s, inp);
         }
         if bank.coils.hold_at(held) {
-            bank.updates_for = f64::NAN;
+            bank.updates.invalidate();
         }
         relax(bank, p.settings.amplifier_bandwidth, duration, &relaxation);
         bank.store_forces(&mut w.voltage, &mut w.mean_magnet_force);
@@ -79,24 +79,23 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, t0: f64, duration: f64, h
             bank.store_state(s);
         }
     }
-    let mut banks = std::mem::take(&mut w.banks);
-    for bank in &mut banks {
+    for bank in &mut w.banks {
         if hold == Hold::Start {
             bank.load_state(s, inp);
         }
-        if bank.coils.hold_at(held_displacements(w, hold)) {
-            bank.tick_updates_current = false;
+        if bank.coils.hold_at(held) {
+            bank.tick_updates.invalidate();
+            bank.part_updates.invalidate();
         }
         let ticks = advance_clocked(bank, s, inp, s.ticks[bank.bearings[0]], t0, t0 + duration);
         for &b in &bank.bearings {
             s.ticks[b] = ticks;
         }
-        bank.store_forces(duration, w);
+        bank.store_forces(duration, &mut w.voltage, &mut w.mean_magnet_force);
         if hold == Hold::End {
             bank.store_state(s);
         }
     }
-    w.banks = banks;
 }
 
 /// The bank of the coils that follow the averaged amplifier (or an ideal current source): those of
@@ -148,14 +147,6 @@ pub fn clocked_banks(p: &Plant) -> Vec<ClockedBank> {
     banks
 }
 
-/// The displacements towards each magnet that the coils see.
-fn held_displacements(w: &Work, hold: Hold) -> &[f64] {
-    match hold {
-        Hold::Start => &w.magnet_start,
-        Hold::End => &w.magnet_end,
-    }
-}
-
 /// Psi(t + dt) = d Psi(t) + g U for dPsi/dt = U - (R / L) Psi with U held: d = exp(-R dt / L),
 /// g = (1 - d) L / R.
 #[derive(Clone, Copy, Debug, Default)]
@@ -169,6 +160,38 @@ impl FluxUpdate {
     fn of(rate: f64, dt: f64) -> FluxUpdate {
         let decay = decay(rate * dt);
         FluxUpdate { decay, gain: (1.0 - decay) / rate }
+    }
+}
+
+/// The [`FluxUpdate`] of every lane of a bank over an interval, kept while the coils stay held
+/// where they were and the interval is the same.
+#[derive(Clone, Debug, Default)]
+struct FluxUpdates {
+    decay: Vec<f64>,
+    gain: Vec<f64>,
+    /// The interval they are for; None after the coils moved.
+    dt: Option<f64>,
+}
+
+impl FluxUpdates {
+    fn resize(&mut self, lanes: usize) {
+        self.decay.resize(lanes, 0.0);
+        self.gain.resize(lanes, 0.0);
+    }
+
+    /// After the coils were held elsewhere.
+    fn invalidate(&mut self) {
+        self.dt = None;
+    }
+
+    /// The updates over dt of the lanes with R / L = `rate`, computed unless they are at hand.
+    #[inline(always)]
+    fn over(&mut self, rate: &[f64], dt: f64) -> &Self {
+        if self.dt != Some(dt) {
+            flux_updates(rate, dt, &mut self.decay, &mut self.gain);
+            self.dt = Some(dt);
+        }
+        self
     }
 }
 
@@ -230,11 +253,9 @@ pub struct ClockedBank {
     u_max: Vec<f64>,
     dead_zone: Vec<f64>,
     r_fb: Vec<f64>,
-    // The flux updates over the half step.
-    tick_decay: Vec<f64>,
-    tick_gain: Vec<f64>,
-    part_decay: Vec<f64>,
-    part_gain: Vec<f64>,
+    /// The flux updates over a whole tick and over the last part of one.
+    tick_updates: FluxUpdates,
+    part_updates: FluxUpdates,
     // The evolving part.
     flux: Vec<f64>,
     level: Vec<f64>,
@@ -245,8 +266,6 @@ pub struct ClockedBank {
     twice_integral: Vec<f64>,
     /// The voltage of the latest interval (V).
     voltage: Vec<f64>,
-    /// Whether `tick_decay` and `tick_gain` are those of the coils held now.
-    tick_updates_current: bool,
 }
 
 /// Lanes per vector register (AVX2: four f64).
@@ -312,9 +331,7 @@ impl CoilLanes {
         if same {
             return false;
         }
-        let mut held = std::mem::take(&mut self.held);
-        self.gather(y, &mut held);
-        self.held = held;
+        gather(self.first, &self.magnet, y, &mut self.held);
         self.held_valid = true;
         hold_lanes(
             &self.held[..n],
@@ -329,14 +346,7 @@ impl CoilLanes {
     /// Each lane's entry of `values` (one per magnet) into `lanes`.
     #[inline(always)]
     fn gather(&self, values: &[f64], lanes: &mut [f64]) {
-        match self.first {
-            Some(m) => lanes[..self.magnet.len()].copy_from_slice(&values[m..m + self.magnet.len()]),
-            None => {
-                for (lane, &m) in lanes.iter_mut().zip(&self.magnet) {
-                    *lane = values[m];
-                }
-            }
-        }
+        gather(self.first, &self.magnet, values, lanes);
     }
 
     /// Each lane of `lanes` back into its magnet's entry of `values`.
@@ -348,6 +358,20 @@ impl CoilLanes {
                 for (&lane, &m) in lanes.iter().zip(&self.magnet) {
                     values[m] = lane;
                 }
+            }
+        }
+    }
+}
+
+/// Each lane's entry of `values` (indexed by magnet) into `lanes`: a slice copy when the lanes'
+/// magnets are consecutive from `first`.
+#[inline(always)]
+fn gather(first: Option<usize>, magnets: &[usize], values: &[f64], lanes: &mut [f64]) {
+    match first {
+        Some(m) => lanes[..magnets.len()].copy_from_slice(&values[m..m + magnets.len()]),
+        None => {
+            for (lane, &m) in lanes.iter_mut().zip(magnets) {
+                *lane = values[m];
             }
         }
     }
@@ -395,10 +419,6 @@ impl ClockedBank {
             &mut self.u_max,
             &mut self.dead_zone,
             &mut self.r_fb,
-            &mut self.tick_decay,
-            &mut self.tick_gain,
-            &mut self.part_decay,
-            &mut self.part_gain,
             &mut self.flux,
             &mut self.level,
             &mut self.last_error,
@@ -409,6 +429,8 @@ impl ClockedBank {
         ] {
             v.resize(lanes, 0.0);
         }
+        self.tick_updates.resize(lanes);
+        self.part_updates.resize(lanes);
     }
 
     /// The bank's magnets at their state now.
@@ -424,10 +446,7 @@ impl ClockedBank {
     /// The whole tick's flux update of every lane, and the running integrals cleared.
     #[inline(always)]
     fn prepare_ticks(&mut self) {
-        if !self.tick_updates_current {
-            flux_updates(&self.coils.rate, self.period, &mut self.tick_decay, &mut self.tick_gain);
-            self.tick_updates_current = true;
-        }
+        self.tick_updates.over(&self.coils.rate, self.period);
         for k in 0..self.flux.len() {
             self.square[k] = self.flux[k] * self.flux[k];
             self.twice_integral[k] = 0.0;
@@ -437,14 +456,15 @@ impl ClockedBank {
     /// The voltages held over a whole clock tick.
     #[inline(always)]
     fn hold_whole_tick(&mut self) {
-        hold_with(&mut self.flux, &mut self.square, &mut self.twice_integral, &mut self.voltage, &self.level, &self.u_max, &self.tick_decay, &self.tick_gain, self.period);
+        let u = &self.tick_updates;
+        hold_with(&mut self.flux, &mut self.square, &mut self.twice_integral, &mut self.voltage, &self.level, &self.u_max, &u.decay, &u.gain, self.period);
     }
 
     /// The voltages held over dt (a part of a tick).
     #[inline(always)]
     fn hold(&mut self, dt: f64) {
-        flux_updates(&self.coils.rate, dt, &mut self.part_decay, &mut self.part_gain);
-        hold_with(&mut self.flux, &mut self.square, &mut self.twice_integral, &mut self.voltage, &self.level, &self.u_max, &self.part_decay, &self.part_gain, dt);
+        let u = self.part_updates.over(&self.coils.rate, dt);
+        hold_with(&mut self.flux, &mut self.square, &mut self.twice_integral, &mut self.voltage, &self.level, &self.u_max, &u.decay, &u.gain, dt);
     }
 
     /// The commands as the amplifiers see them at tick `tick` (each delayed by its own ticks).
@@ -467,15 +487,15 @@ impl ClockedBank {
         }
     }
 
-    /// Each magnet's mean force over `duration` and its voltage over the last interval.
-    fn store_forces(&self, duration: f64, w: &mut Work) {
+    /// Each magnet's voltage over the last interval and its mean force over `duration`.
+    fn store_forces(&self, duration: f64, voltage: &mut [f64], mean_force: &mut [f64]) {
         let n = self.coils.magnet.len();
-        let (force_coefficient, twice_integral, voltage) = (&self.coils.force_coefficient[..n], &self.twice_integral[..n], &self.voltage[..n]);
+        let (force_coefficient, twice_integral) = (&self.coils.force_coefficient[..n], &self.twice_integral[..n]);
         let half_over_duration = 0.5 / duration;
         for (k, &m) in self.coils.magnet.iter().enumerate() {
-            w.mean_magnet_force[m] = force_coefficient[k] * twice_integral[k] * half_over_duration;
+            mean_force[m] = force_coefficient[k] * twice_integral[k] * half_over_duration;
         }
-        self.coils.scatter(voltage, &mut w.voltage);
+        self.coils.scatter(&self.voltage, voltage);
     }
 
     /// Back into the state: flux, level, last error.
@@ -595,12 +615,10 @@ pub struct ContinuousBank {
     // Per half step.
     flux: Vec<f64>,
     command: Vec<f64>,
-    decay: Vec<f64>,
-    gain: Vec<f64>,
     voltage: Vec<f64>,
     mean_force: Vec<f64>,
-    /// The interval `decay` and `gain` hold the flux updates of (NaN when the coils moved since).
-    updates_for: f64,
+    /// The flux updates of a saturated amplifier's held voltage over the half step.
+    updates: FluxUpdates,
 }
 
 impl ContinuousBank {
@@ -616,9 +634,10 @@ impl ContinuousBank {
     fn pad(&mut self) {
         let lanes = self.coils.pad();
         self.u_max.resize(lanes, f64::INFINITY);
-        for v in [&mut self.flux, &mut self.command, &mut self.decay, &mut self.gain, &mut self.voltage, &mut self.mean_force] {
+        for v in [&mut self.flux, &mut self.command, &mut self.voltage, &mut self.mean_force] {
             v.resize(lanes, 0.0);
         }
+        self.updates.resize(lanes);
     }
 
     /// The lanes' flux and command now.
@@ -639,31 +658,24 @@ impl ContinuousBank {
     }
 }
 
-
 /// The continuous bank's flux, voltage and mean force over dt with its coils held (the voltage
 /// R I + L w_bw (I_cc - I) within +/-Umax).
+#[inline(always)]
 fn relax(bank: &mut ContinuousBank, bandwidth: f64, dt: f64, r: &Relaxation) {
-    let ContinuousBank { coils, u_max, flux, command, decay, gain, voltage, mean_force, updates_for } = bank;
-    let held = [&coils.resistance[..], &coils.inverse_inductance, &coils.force_coefficient, u_max, command];
-    let update = (*updates_for != dt).then_some((&coils.rate[..], dt));
-    *updates_for = dt;
-    relax_lanes(held, update, [decay, gain], flux, voltage, mean_force, bandwidth, r);
+    let ContinuousBank { coils, u_max, flux, command, voltage, mean_force, updates } = bank;
+    let updates = updates.over(&coils.rate, dt);
+    let held = [&coils.resistance[..], &coils.inverse_inductance, &coils.force_coefficient, u_max, command, &updates.decay, &updates.gain];
+    relax_lanes(held, flux, voltage, mean_force, bandwidth, r);
 }
 
-/// [`relax`] lane by lane without branches, from each lane's R, 1 / L, F / Psi^2, Umax and
-/// command, with the held-voltage flux update (over dt from R / L, when `update` asks for it:
-/// else as it was; compiled also for AVX2, chosen
-/// at run time, with the same arithmetic; slices as arguments, so that the compiler knows they do
-/// not overlap).
-#[allow(clippy::too_many_arguments)]
+/// [`relax`] lane by lane without branches, from each lane's R, 1 / L, F / Psi^2, Umax, command
+/// and held-voltage flux update (compiled also for AVX2, chosen at run time, with the same
+/// arithmetic; slices as arguments, so that the compiler knows they do not overlap).
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn relax_lanes(held: [&[f64]; 5], update: Option<(&[f64], f64)>, [decay, gain]: [&mut [f64]; 2], flux: &mut [f64], voltage: &mut [f64], mean_force: &mut [f64], bandwidth: f64, r: &Relaxation) {
-    if let Some((rate, dt)) = update {
-        flux_updates(rate, dt, decay, gain);
-    }
+fn relax_lanes(held: [&[f64]; 7], flux: &mut [f64], voltage: &mut [f64], mean_force: &mut [f64], bandwidth: f64, r: &Relaxation) {
     let n = flux.len();
-    let [resistance, inverse_inductance, force_coefficient, u_max, command] = held.map(|lanes| &lanes[..n]);
-    let (decay, gain, voltage, mean_force) = (&decay[..n], &gain[..n], &mut voltage[..n], &mut mean_force[..n]);
+    let [resistance, inverse_inductance, force_coefficient, u_max, command, decay, gain] = held.map(|lanes| &lanes[..n]);
+    let (voltage, mean_force) = (&mut voltage[..n], &mut mean_force[..n]);
     for k in 0..n {
         let (inverse_inductance, force_coefficient) = (inverse_inductance[k], force_coefficient[k]);
         let inductance = 1.0 / inverse_inductance;

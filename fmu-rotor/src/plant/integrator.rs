@@ -66,9 +66,9 @@ pub struct Work {
     section_end: [Vec<f64>; 2],
     /// The radial bearings' force remainders F + s_b y along y and z (N).
     remainder: [Vec<f64>; 2],
-    /// Whether the end buffers (`magnet_end`, `sensor_end`, `section_end`) hold the positions of
-    /// the state now: then they are the next step's start too.
-    end_recorded: bool,
+    /// The positions (of `positions`) the end buffers (`magnet_end`, `sensor_end`, `section_end`)
+    /// were recorded at: while they are the state's, they are the next step's start too.
+    end_recorded_at: Option<u64>,
     /// The rotation angle phi last evaluated and its sine and cosine (a step's start has the angle of
     /// the last step's end).
     spin_trig: (f64, (f64, f64)),
@@ -145,7 +145,7 @@ impl Work {
             sensor_step: f64::NAN,
             section_start: [Vec::new(), Vec::new()],
             section_end: [Vec::new(), Vec::new()],
-            end_recorded: false,
+            end_recorded_at: None,
             remainder: [vec![0.0; radial_force.len() / 2], vec![0.0; radial_force.len() / 2]],
             spin_trig: (f64::NAN, (0.0, 0.0)),
             positions: 0,
@@ -181,9 +181,7 @@ impl Work {
         for v in self.section_start.iter_mut().chain(self.section_end.iter_mut()) {
             v.resize(p.section_columns(), 0.0);
         }
-        self.end_recorded = false;
-        self.outputs_due = true;
-        self.positions += 1;
+        self.state_changed();
     }
 
     /// The step length h, or the last step's if h differs from it by round-off only: a master's
@@ -210,7 +208,6 @@ impl Work {
 
     /// After the state was changed from outside the integrator: nothing recorded of it holds.
     pub fn state_changed(&mut self) {
-        self.end_recorded = false;
         self.outputs_due = true;
         self.positions += 1;
     }
@@ -360,11 +357,11 @@ fn contact_refinement(p: &Plant, s: &State, h: f64, w: &mut Work) -> usize {
 /// Records the positions at a step's start: those at the last step's end when the rotor has not
 /// moved since (the end buffers become the start ones).
 fn record_start(p: &Plant, s: &State, w: &mut Work) {
-    if w.end_recorded {
+    if w.end_recorded_at == Some(w.positions) {
         std::mem::swap(&mut w.magnet_start, &mut w.magnet_end);
         std::mem::swap(&mut w.sensor_start, &mut w.sensor_end);
         std::mem::swap(&mut w.section_start, &mut w.section_end);
-        w.end_recorded = false;
+        w.end_recorded_at = None;
     } else {
         record_displacements(p, s, true, w);
     }
@@ -467,7 +464,9 @@ fn record_displacements(p: &Plant, s: &State, start: bool, w: &mut Work) {
         magnets[n_radial + 2 * j + 1] = -x[0];
         sensors[2 * n + j] = x[0];
     }
-    w.end_recorded = !start;
+    if !start {
+        w.end_recorded_at = Some(w.positions);
+    }
 }
 
 /// The turn angle (2 omega / m0) h of the gyroscopic flow over h at the speed now.
@@ -549,8 +548,8 @@ fn each_sin_cos(angle: f64, lambda: &[f64], sin: &mut [f64], cos: &mut [f64], si
     }
 }
 
-/// The terms [`series_sin_cos`] needs for |x| up to `largest`: the first term left out of sin, x^(2T
-/// + 3) / (2T + 3)!, stays below 1e-17 of x (half a unit in the last place is 1.1e-16; cos's
+/// The terms T [`series_sin_cos`] needs for |x| up to `largest`: the first term left out of sin,
+/// x^(2T+3) / (2T+3)!, stays below 1e-17 of x (half a unit in the last place is 1.1e-16; cos's
 /// remainder is smaller still); None beyond 0.25 rad.
 fn series_terms(largest: f64) -> Option<usize> {
     match largest {
@@ -788,9 +787,9 @@ fn retainer_forces(p: &Plant, s: &mut State, at: Hold, w: &mut Work) -> f64 {
     let mut torque = 0.0;
     for ((row, _), c) in p.retainers.iter().zip(&w.contact) {
         if c.normal > 0.0 {
-            for k in 0..p.modes {
-                w.ga[k] += row[k] * c.force[0];
-                w.gb[k] += row[k] * c.force[1];
+            for ((ga, gb), h) in w.ga.iter_mut().zip(w.gb.iter_mut()).zip(row) {
+                *ga += h * c.force[0];
+                *gb += h * c.force[1];
             }
         }
         torque += c.torque;
@@ -955,10 +954,12 @@ mod tests {
 
     #[test]
     fn series_sin_cos_matches_the_library_to_rounding() {
-        // Each number of terms over the range series_terms gives it, up to its limit.
-        let series: [(fn(f64) -> (f64, f64), f64); 3] = [(super::series_sin_cos::<3>, 0.03), (super::series_sin_cos::<4>, 0.1), (super::series_sin_cos::<5>, 0.25)];
-        for (sin_cos, limit) in series {
-            assert!(super::series_terms(0.9999 * limit).is_some() && super::series_terms(limit) != super::series_terms(0.9999 * limit));
+        // Each number of terms T over the range series_terms gives it, up to its limit.
+        type SinCos = fn(f64) -> (f64, f64);
+        let series: [(usize, SinCos, f64); 3] = [(3, super::series_sin_cos::<3>, 0.03), (4, super::series_sin_cos::<4>, 0.1), (5, super::series_sin_cos::<5>, 0.25)];
+        for (terms, sin_cos, limit) in series {
+            assert_eq!(super::series_terms(0.9999 * limit), Some(terms), "below {limit}");
+            assert_ne!(super::series_terms(limit), Some(terms), "at {limit}");
             for i in -1000..=1000 {
                 let x = 0.9999 * limit * i as f64 / 1000.0 + 1e-7 * limit * (i as f64).sin();
                 let (s, c) = sin_cos(x);
