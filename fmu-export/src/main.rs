@@ -4,6 +4,7 @@
 mod export;
 mod modes;
 mod package;
+mod platform;
 mod ssp;
 
 use clap::{Parser, Subcommand};
@@ -20,9 +21,15 @@ struct Cli {
     /// Output folder for `<name>-rotor.fmu` and `<name>-amb.fmu`.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Folder with the built shared libraries (default: the folder of this executable).
+    /// Folder with the host platform's built shared libraries (default: the folder of this
+    /// executable); cross-built ones are in `<its parent>/<target triple>/<its name>`.
     #[arg(long)]
     lib_dir: Option<PathBuf>,
+    /// The platforms whose binaries each FMU carries: a comma-separated list of linux64, win64,
+    /// aarch64-linux, darwin64, or `all` (every one this machine can build). Default: every
+    /// platform whose libraries are built.
+    #[arg(long, value_name = "LIST")]
+    platforms: Option<platform::Selection>,
 }
 
 #[derive(Subcommand)]
@@ -45,8 +52,11 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Modes { machine, out, speeds }) => modes::run(&machine, out.as_deref(), speeds),
         None => match (cli.machine, cli.out) {
-            (Some(machine), Some(out)) => export::run(&machine, &out, cli.lib_dir.as_deref()),
-            _ => Err("usage: fmu-export <machine.toml> --out <dir>, or fmu-export modes <machine.toml>".to_string()),
+            (Some(machine), Some(out)) => {
+                let platforms = cli.platforms.unwrap_or(platform::Selection::Built);
+                export::run(&machine, &out, cli.lib_dir.as_deref(), &platforms)
+            }
+            _ => Err("usage: fmu-export <machine.toml> --out <dir> [--platforms <list>], or fmu-export modes <machine.toml>".to_string()),
         },
     };
     match result {

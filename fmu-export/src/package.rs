@@ -1,12 +1,14 @@
 //! FMU packaging (FMI 2.0 section 2.4, "FMU Distribution"): the zip with
-//! `modelDescription.xml`, `binaries/<platform>/<modelIdentifier>.<ext>`, `resources/...`
-//! and `documentation/index.html`, plus that documentation page.
+//! `modelDescription.xml`, `binaries/<platform>/<modelIdentifier>.<ext>` for each platform it
+//! carries (module `platform`), `resources/...` and `documentation/index.html`, plus that
+//! documentation page.
 
 use std::fmt;
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::platform::{self, Platform};
 use model_description::{ModelDescription, ScalarVariable, VariableKind};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipWriter};
@@ -14,8 +16,10 @@ use zip::{CompressionMethod, ZipWriter};
 /// Why an FMU could not be written.
 #[derive(Debug)]
 pub enum PackageError {
-    /// The compiled model library is not there.
-    MissingLibrary(PathBuf),
+    /// The compiled model library of a platform is not there.
+    MissingLibrary(Platform, PathBuf),
+    /// No platform is given to pack.
+    NoPlatform,
     /// The model identifier is not a C identifier (it names the library, spec 2.4).
     BadModelIdentifier(String),
     /// A resource path is empty, absolute, or leaves `resources/`.
@@ -31,11 +35,15 @@ pub enum PackageError {
 impl fmt::Display for PackageError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PackageError::MissingLibrary(p) => write!(
+            PackageError::MissingLibrary(platform, p) => write!(
                 f,
-                "the FMU's shared library {} does not exist; run `cargo build --profile fmu -p fmu-export -p fmu-amb-export -p fmu-rotor-export` in the repository (it builds both FMU libraries into target/fmu/ beside the exporter), or give --lib-dir",
-                p.display()
+                "the FMU's shared library for {platform} ({}) {} does not exist; run `{}` in the repository (it builds both FMU libraries into {}), or give --lib-dir",
+                platform.target,
+                p.display(),
+                platform.build_command(),
+                p.parent().map(|d| d.display().to_string()).unwrap_or_default()
             ),
+            PackageError::NoPlatform => f.write_str("an FMU needs the library of at least one platform"),
             PackageError::BadModelIdentifier(id) => {
                 write!(f, "model identifier '{id}' is not a C identifier (letters, digits, '_')")
             }
@@ -62,18 +70,6 @@ impl std::error::Error for PackageError {
 impl From<zip::result::ZipError> for PackageError {
     fn from(e: zip::result::ZipError) -> Self {
         PackageError::Zip(e)
-    }
-}
-
-/// The FMI 2.0 platform folder and library extension of the platform this exporter was
-/// built for (spec 2.4: `binaries/linux64/*.so`, `darwin64/*.dylib`, `win64/*.dll`).
-pub fn platform() -> (&'static str, &'static str) {
-    if cfg!(target_os = "windows") {
-        ("win64", "dll")
-    } else if cfg!(target_os = "macos") {
-        ("darwin64", "dylib")
-    } else {
-        ("linux64", "so")
     }
 }
 
@@ -112,33 +108,59 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PackageError + '_ {
     move |source| PackageError::Io { path: path.to_owned(), source }
 }
 
-/// Writes the FMU archive `out` (spec 2.4): the model description, the shared library as
-/// `binaries/<platform>/<model_identifier>.<ext>` (mode 755), each resource under
-/// `resources/`, and `documentation/index.html`. Entries have a fixed timestamp so that the
-/// same inputs give the same bytes. The archive is written beside `out` and renamed into
-/// place, so a failed export never leaves a truncated FMU.
+/// One platform's build of an FMU's shared library.
+#[derive(Clone, Debug)]
+pub struct Binary {
+    pub platform: Platform,
+    pub path: PathBuf,
+}
+
+impl Binary {
+    /// The binary, or the error that names the platform and the command that builds it.
+    pub fn existing(platform: Platform, path: PathBuf) -> Result<Binary, PackageError> {
+        if path.is_file() {
+            Ok(Binary { platform, path })
+        } else {
+            Err(PackageError::MissingLibrary(platform, path))
+        }
+    }
+}
+
+/// Writes the FMU archive `out` (spec 2.4): the model description, each platform's shared
+/// library as `binaries/<platform>/<model_identifier>.<ext>` (mode 755; the folders of
+/// [`platform::folders`]), each resource under `resources/`, and `documentation/index.html`.
+/// Entries have a fixed timestamp so that the same inputs give the same bytes. The archive is
+/// written beside `out` and renamed into place, so a failed export never leaves a truncated FMU.
 pub fn write_fmu(
     out: &Path,
     model_description_xml: &str,
     model_identifier: &str,
-    shared_library: &Path,
+    binaries: &[Binary],
     resources: &[(String, Vec<u8>)],
     documentation_html: &str,
 ) -> Result<(), PackageError> {
     check_inputs(model_identifier, resources)?;
-    if !shared_library.is_file() {
-        return Err(PackageError::MissingLibrary(shared_library.to_owned()));
+    if binaries.is_empty() {
+        return Err(PackageError::NoPlatform);
     }
-    let library = std::fs::read(shared_library).map_err(io(shared_library))?;
-    let (folder, ext) = platform();
-    let entries: Vec<Entry> = [
-        Entry::deflated("modelDescription.xml".to_owned(), model_description_xml.as_bytes(), 0o644),
-        Entry::deflated(format!("binaries/{folder}/{model_identifier}.{ext}"), &library[..], 0o755),
-        Entry::deflated("documentation/index.html".to_owned(), documentation_html.as_bytes(), 0o644),
-    ]
-    .into_iter()
-    .chain(resources.iter().map(|(p, b)| Entry::deflated(format!("resources/{p}"), &b[..], 0o644)))
-    .collect();
+    let mut libraries = Vec::with_capacity(binaries.len());
+    for b in binaries {
+        let bytes = std::fs::read(&b.path).map_err(|e| match e.kind() {
+            std::io::ErrorKind::NotFound => PackageError::MissingLibrary(b.platform, b.path.clone()),
+            _ => PackageError::Io { path: b.path.clone(), source: e },
+        })?;
+        libraries.push((b.platform, bytes));
+    }
+    let platforms: Vec<Platform> = libraries.iter().map(|(p, _)| *p).collect();
+    let library_entries = platform::folders(&platforms).into_iter().map(|(folder, p)| {
+        let bytes = &libraries.iter().find(|(q, _)| *q == p).expect("every folder's platform has a library").1;
+        Entry::deflated(format!("binaries/{folder}/{model_identifier}.{}", p.extension()), &bytes[..], 0o755)
+    });
+    let entries: Vec<Entry> = std::iter::once(Entry::deflated("modelDescription.xml".to_owned(), model_description_xml.as_bytes(), 0o644))
+        .chain(library_entries)
+        .chain(std::iter::once(Entry::deflated("documentation/index.html".to_owned(), documentation_html.as_bytes(), 0o644)))
+        .chain(resources.iter().map(|(p, b)| Entry::deflated(format!("resources/{p}"), &b[..], 0o644)))
+        .collect();
     write_archive(out, &entries)
 }
 
@@ -244,16 +266,23 @@ fn variable_row(v: &ScalarVariable) -> String {
     format!("<tr>{tds}</tr>\n")
 }
 
-/// The FMU's `documentation/index.html` (spec 2.4): model name, description, GUID and a
-/// table of every variable with causality, variability, unit, start, min, max, description.
-pub fn documentation_page(md: &ModelDescription) -> String {
+/// The platforms of an FMU's binaries as text: each folder with the target that built it.
+fn platform_list(platforms: &[Platform]) -> String {
+    let folders = platform::folders(platforms);
+    folders.iter().map(|(folder, p)| format!("<code>binaries/{folder}</code> ({})", p.target)).collect::<Vec<_>>().join(", ")
+}
+
+/// The FMU's `documentation/index.html` (spec 2.4): model name, description, GUID, the
+/// platforms its binaries are for, and a table of every variable with causality, variability,
+/// unit, start, min, max, description.
+pub fn documentation_page(md: &ModelDescription, platforms: &[Platform]) -> String {
     let rows: String = md.variables.iter().map(variable_row).collect();
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\"><title>{name}</title>\n\
          <style>table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px}}</style></head>\n\
          <body>\n<h1>{name}</h1>\n<p>{description}</p>\n\
          <p>FMI 2.0 Co-Simulation, model identifier <code>{id}</code>, GUID <code>{guid}</code>, \
-         generated by {tool}.</p>\n<h2>Variables</h2>\n<table>\n\
+         generated by {tool}.</p>\n<p>Binaries: {platforms}.</p>\n<h2>Variables</h2>\n<table>\n\
          <tr><th>name</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>\n\
          {rows}</table>\n</body>\n</html>\n",
         name = escape(&md.model_name),
@@ -261,12 +290,14 @@ pub fn documentation_page(md: &ModelDescription) -> String {
         id = escape(&md.model_identifier),
         guid = escape(&md.guid),
         tool = escape(&md.generation_tool),
+        platforms = platform_list(platforms),
     )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::platform::{AARCH64_LINUX, LINUX64, WIN64};
     use model_description::{Causality as C, ScalarVariable as Sv, UnitDefinition, Variability as V};
     use std::io::Read;
 
@@ -305,29 +336,39 @@ mod tests {
         (bytes, f.unix_mode())
     }
 
+    /// A fake library file of `platform` in `dir`, as its binary.
+    fn fake_library(dir: &Path, platform: Platform, bytes: &[u8]) -> Binary {
+        let path = dir.join(platform.name).join(platform.library_file("rotor"));
+        std::fs::create_dir_all(path.parent().expect("parent")).expect("dir");
+        std::fs::write(&path, bytes).expect("lib");
+        Binary { platform, path }
+    }
+
+    fn sorted_names(archive: &zip::ZipArchive<File>) -> Vec<String> {
+        let mut names: Vec<String> = archive.file_names().map(|n| n.expect("name").into_owned()).collect();
+        names.sort();
+        names
+    }
+
     #[test]
     fn fmu_holds_the_four_parts_at_their_places() {
         let dir = Scratch::new("parts");
-        let lib = dir.0.join("librotor.so");
-        std::fs::write(&lib, b"\x7fELF fake library").expect("lib");
+        let lib = fake_library(&dir.0, LINUX64, b"\x7fELF fake library");
         let out = dir.0.join("out/rotor.fmu");
         let resources = vec![("machine.toml".to_owned(), b"[rotor]\n".to_vec()), ("data/modes.bin".to_owned(), vec![1, 2, 3])];
-        write_fmu(&out, "<fmiModelDescription/>", "Rotor", &lib, &resources, "<html/>").expect("write");
+        write_fmu(&out, "<fmiModelDescription/>", "Rotor", &[lib], &resources, "<html/>").expect("write");
         let mut archive = zip::ZipArchive::new(File::open(&out).expect("open")).expect("zip");
-        let mut names: Vec<String> = archive.file_names().map(|n| n.expect("name").into_owned()).collect();
-        names.sort();
-        let (folder, ext) = platform();
         let mut want = vec![
             "modelDescription.xml".to_owned(),
-            format!("binaries/{folder}/Rotor.{ext}"),
+            "binaries/linux64/Rotor.so".to_owned(),
             "resources/machine.toml".to_owned(),
             "resources/data/modes.bin".to_owned(),
             "documentation/index.html".to_owned(),
         ];
         want.sort();
-        assert_eq!(names, want);
+        assert_eq!(sorted_names(&archive), want);
         assert_eq!(read_entry(&mut archive, "modelDescription.xml").0, b"<fmiModelDescription/>");
-        let (library, mode) = read_entry(&mut archive, &format!("binaries/{folder}/Rotor.{ext}"));
+        let (library, mode) = read_entry(&mut archive, "binaries/linux64/Rotor.so");
         assert_eq!(library, b"\x7fELF fake library");
         assert_eq!(mode.map(|m| m & 0o777), Some(0o755));
         assert_eq!(read_entry(&mut archive, "resources/machine.toml").0, b"[rotor]\n");
@@ -337,34 +378,59 @@ mod tests {
     }
 
     #[test]
+    fn every_platform_library_goes_into_its_folder() {
+        let dir = Scratch::new("platforms");
+        let libs = [
+            fake_library(&dir.0, LINUX64, b"x86-64 ELF"),
+            fake_library(&dir.0, WIN64, b"PE32+"),
+            fake_library(&dir.0, AARCH64_LINUX, b"aarch64 ELF"),
+        ];
+        let out = dir.0.join("all.fmu");
+        write_fmu(&out, "<x/>", "Rotor", &libs, &[], "").expect("write");
+        let mut archive = zip::ZipArchive::new(File::open(&out).expect("open")).expect("zip");
+        let libraries: Vec<String> = sorted_names(&archive).into_iter().filter(|n| n.starts_with("binaries/")).collect();
+        assert_eq!(libraries, ["binaries/aarch64-linux/Rotor.so", "binaries/linux64/Rotor.so", "binaries/win64/Rotor.dll"]);
+        assert_eq!(read_entry(&mut archive, "binaries/linux64/Rotor.so").0, b"x86-64 ELF");
+        assert_eq!(read_entry(&mut archive, "binaries/win64/Rotor.dll").0, b"PE32+");
+        assert_eq!(read_entry(&mut archive, "binaries/aarch64-linux/Rotor.so").0, b"aarch64 ELF");
+
+        let arm_only = dir.0.join("arm.fmu");
+        write_fmu(&arm_only, "<x/>", "Rotor", &libs[2..], &[], "").expect("write");
+        let mut archive = zip::ZipArchive::new(File::open(&arm_only).expect("open")).expect("zip");
+        assert_eq!(read_entry(&mut archive, "binaries/linux64/Rotor.so").0, b"aarch64 ELF");
+        assert_eq!(read_entry(&mut archive, "binaries/aarch64-linux/Rotor.so").0, b"aarch64 ELF");
+    }
+
+    #[test]
     fn same_inputs_give_the_same_bytes() {
         let dir = Scratch::new("repro");
-        let lib = dir.0.join("lib.so");
-        std::fs::write(&lib, b"lib").expect("lib");
+        let lib = fake_library(&dir.0, LINUX64, b"lib");
         let (a, b) = (dir.0.join("a.fmu"), dir.0.join("b.fmu"));
         for out in [&a, &b] {
-            write_fmu(out, "<x/>", "M", &lib, &[], "").expect("write");
+            write_fmu(out, "<x/>", "M", std::slice::from_ref(&lib), &[], "").expect("write");
         }
         assert_eq!(std::fs::read(&a).expect("a"), std::fs::read(&b).expect("b"));
     }
 
     #[test]
-    fn missing_library_names_the_path_and_the_fix() {
+    fn missing_library_names_the_platform_the_path_and_the_command() {
         let dir = Scratch::new("missing");
-        let lib = dir.0.join("target/fmu/libfmu_rotor.so");
-        let out = dir.0.join("rotor.fmu");
-        let err = write_fmu(&out, "<x/>", "Rotor", &lib, &[], "").expect_err("must fail");
-        assert!(matches!(err, PackageError::MissingLibrary(_)));
+        let path = dir.0.join("target/x86_64-pc-windows-gnu/fmu/fmu_rotor_export.dll");
+        let err = Binary::existing(WIN64, path).expect_err("must fail");
         let text = err.to_string();
-        assert!(text.contains("target/fmu/libfmu_rotor.so") && text.contains("cargo build --profile fmu"), "{text}");
+        assert!(text.contains("for win64 (x86_64-pc-windows-gnu)") && text.contains("target/x86_64-pc-windows-gnu/fmu/fmu_rotor_export.dll"), "{text}");
+        assert!(text.contains("cargo build --profile fmu --target x86_64-pc-windows-gnu -p fmu-amb-export -p fmu-rotor-export"), "{text}");
+        let out = dir.0.join("rotor.fmu");
+        let gone = Binary { platform: WIN64, path: dir.0.join("gone.dll") };
+        assert!(matches!(write_fmu(&out, "<x/>", "Rotor", &[gone], &[], ""), Err(PackageError::MissingLibrary(WIN64, _))));
+        assert!(matches!(write_fmu(&out, "<x/>", "Rotor", &[], &[], ""), Err(PackageError::NoPlatform)));
         assert!(!out.exists());
     }
 
     #[test]
     fn bad_resource_paths_and_identifiers_are_rejected() {
         let dir = Scratch::new("bad");
-        let lib = dir.0.join("lib.so");
-        std::fs::write(&lib, b"lib").expect("lib");
+        let lib = [fake_library(&dir.0, LINUX64, b"lib")];
         let out = dir.0.join("x.fmu");
         for bad in ["", "/etc/passwd", "../x", "a/../../x", "a//b", "a\\b", "./a"] {
             let r = write_fmu(&out, "", "M", &lib, &[(bad.to_owned(), vec![])], "");
@@ -378,7 +444,8 @@ mod tests {
 
     #[test]
     fn documentation_lists_every_variable_escaped() {
-        let page = documentation_page(&description());
+        let page = documentation_page(&description(), &[LINUX64, WIN64]);
+        assert!(page.contains("<p>Binaries: <code>binaries/linux64</code> (x86_64-unknown-linux-gnu), <code>binaries/win64</code> (x86_64-pc-windows-gnu).</p>"), "{page}");
         assert!(page.contains("<h1>Rotor &lt;test&gt;</h1>"));
         assert!(page.contains(
             "<tr><td>amb[1].i_cmd</td><td>input</td><td>continuous</td><td>A</td><td>1.5</td><td>0</td><td>10</td><td>current &amp; command</td></tr>"

@@ -8,7 +8,8 @@
 //! these FMUs uses),
 //! and carries the rotor's DefaultExperiment start and stop time. SSD 1.0 has no field for a
 //! communication step, so the step (the controller's T2) goes into an annotation of type
-//! `de.rotoramb.fixedStep`. Parameter values are not given: each FMU's start values apply.
+//! `de.rotoramb.fixedStep`, nor for the platforms of an FMU's binaries, which go into an
+//! annotation of each component of type `de.rotoramb.platforms`. Parameter values are not given: each FMU's start values apply.
 //!
 //! Inputs that nothing connects to (`drive.*`, `base.*`, `<b>.<ax>.I_exc`) are not exposed as
 //! connectors, so they keep their start values: FMPy's SSP master (fmpy 0.3.32,
@@ -19,17 +20,20 @@
 use std::path::Path;
 
 use crate::package::{escape, write_archive, Entry};
+use crate::platform::{self, Platform};
 use model_description::{Causality, ModelDescription, VariableKind};
 
 const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 
-/// One component of the system: its name in the SSD, its model description and the .fmu file.
+/// One component of the system: its name in the SSD, its model description, the .fmu file and
+/// the platforms its binaries are for.
 pub struct Component<'a> {
     pub name: &'a str,
     pub md: &'a ModelDescription,
     pub fmu: &'a Path,
+    pub platforms: &'a [Platform],
 }
 
 impl Component<'_> {
@@ -38,6 +42,20 @@ impl Component<'_> {
         let file = self.fmu.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
         format!("resources/{file}")
     }
+}
+
+/// A component's annotation of type `de.rotoramb.platforms`: each folder under `binaries/` of
+/// its FMU with the target that built its library (SSD 1.0 has no field for an FMU's platforms).
+fn platform_annotation(platforms: &[Platform]) -> String {
+    let entries: String = platform::folders(platforms)
+        .into_iter()
+        .map(|(folder, p)| format!("              <Platform folder=\"{folder}\" target=\"{}\"/>\n", p.target))
+        .collect();
+    format!(
+        "        <ssd:Annotations>\n          <ssc:Annotation type=\"de.rotoramb.platforms\">\n            \
+         <Platforms xmlns=\"urn:rotoramb:platforms\">\n{entries}            </Platforms>\n          \
+         </ssc:Annotation>\n        </ssd:Annotations>\n"
+    )
 }
 
 fn type_element(kind: &VariableKind) -> &'static str {
@@ -101,7 +119,9 @@ pub fn system_structure(system: &str, components: &[Component<'_>], start: f64, 
                 type_element(&v.kind)
             ));
         }
-        x.push_str("        </ssd:Connectors>\n      </ssd:Component>\n");
+        x.push_str("        </ssd:Connectors>\n");
+        x.push_str(&platform_annotation(c.platforms));
+        x.push_str("      </ssd:Component>\n");
     }
     x.push_str("    </ssd:Elements>\n");
     if !links.is_empty() {
@@ -189,7 +209,11 @@ mod tests {
             vec![Sv::real("x.Ys", 0, Causality::Input, V::Continuous), Sv::real("a&b.Ys", 1, Causality::Output, V::Discrete)],
         );
         let (pf, cf) = (Path::new("/x/m-rotor.fmu"), Path::new("m-amb.fmu"));
-        let comps = [Component { name: "rotor", md: &plant, fmu: pf }, Component { name: "amb", md: &ctl, fmu: cf }];
+        let platforms = [platform::LINUX64, platform::WIN64];
+        let comps = [
+            Component { name: "rotor", md: &plant, fmu: pf, platforms: &platforms },
+            Component { name: "amb", md: &ctl, fmu: cf, platforms: &platforms[..1] },
+        ];
         assert_eq!(connections(&comps), vec![("rotor", "x.Ys", "amb", "x.Ys"), ("amb", "a&b.Ys", "rotor", "a&b.Ys")]);
         let x = system_structure("m<1>", &comps, 0.0, 1.0, Some(1e-4));
         assert!(x.contains("name=\"m&lt;1&gt;\""), "{x}");
@@ -200,5 +224,9 @@ mod tests {
         assert!(x.contains("<ssd:Connection startElement=\"amb\" startConnector=\"a&amp;b.Ys\" endElement=\"rotor\" endConnector=\"a&amp;b.Ys\"/>"));
         assert!(x.contains("<ssd:DefaultExperiment startTime=\"0.0\" stopTime=\"1.0\">"), "{x}");
         assert!(x.contains("stepSize=\"0.0001\""), "{x}");
+        let rotor = &x[x.find("name=\"rotor\"").expect("rotor")..x.find("name=\"amb\"").expect("amb")];
+        assert!(rotor.contains("<Platform folder=\"linux64\" target=\"x86_64-unknown-linux-gnu\"/>"), "{rotor}");
+        assert!(rotor.contains("<Platform folder=\"win64\" target=\"x86_64-pc-windows-gnu\"/>"), "{rotor}");
+        assert_eq!(x.matches("<Platform folder=").count(), 3, "{x}");
     }
 }

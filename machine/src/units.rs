@@ -107,17 +107,26 @@ impl Dimension {
 }
 
 /// value * factor, exact to the last bit for decimal prefixes: "100 us" is the f64 nearest to
-/// 1e-4 (as "100e-6" would be), not 100 * 1e-6 = 9.999999999999999e-5.
+/// 1e-4 (as "100e-6" would be), not 100 * 1e-6 = 9.999999999999999e-5. The result depends on
+/// no C library function (the platforms' `log10` and `powi` differ in the last bit), so every
+/// platform reads the same machine file to the same values.
 fn scale(number: &str, value: f64, factor: f64) -> f64 {
-    let exponent = factor.log10().round();
-    if factor == 1.0 || (10f64.powi(exponent as i32) != factor) {
+    let Some(exponent) = decimal_exponent(factor) else {
         return value * factor;
+    };
+    if exponent == 0 {
+        return value;
     }
     let (mantissa, own) = match number.find(['e', 'E']) {
         Some(i) => (&number[..i], number[i + 1..].parse::<i32>().unwrap_or(0)),
         None => (number, 0),
     };
-    format!("{mantissa}e{}", own + exponent as i32).parse().unwrap_or(value * factor)
+    format!("{mantissa}e{}", own + exponent).parse().unwrap_or(value * factor)
+}
+
+/// The n with factor = 10^n exactly (as Rust parses "1en"), for the prefixes' range of n.
+fn decimal_exponent(factor: f64) -> Option<i32> {
+    (-24..=24).find(|n| format!("1e{n}").parse::<f64>() == Ok(factor))
 }
 
 /// An `e` or `E` inside a number such as `1.5e-3` (followed by a digit or a sign), not the start of a unit.
@@ -243,6 +252,18 @@ mod tests {
         assert_eq!(Dimension::Time.parse("100 us").unwrap(), 1e-4);
         assert_eq!(Dimension::Length.parse("0.3 mm").unwrap(), 0.3e-3);
         assert_eq!(Dimension::Length.parse("1.5e2 um").unwrap(), 1.5e-4);
+        assert_eq!(Dimension::Length.parse("0.45 mm").unwrap(), 0.45e-3);
+        assert_eq!(Dimension::Modulus.parse("0.2 MPa").unwrap(), 2e5);
+    }
+
+    #[test]
+    fn decimal_prefixes_are_recognised_without_the_c_library() {
+        assert_eq!(decimal_exponent(1e-3), Some(-3));
+        assert_eq!(decimal_exponent(1e-24), Some(-24));
+        assert_eq!(decimal_exponent(1e9), Some(9));
+        assert_eq!(decimal_exponent(1.0), Some(0));
+        assert_eq!(decimal_exponent(std::f64::consts::PI / 30.0), None);
+        assert_eq!(decimal_exponent(0.3e-3), None);
     }
 
     #[test]

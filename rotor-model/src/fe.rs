@@ -190,7 +190,8 @@ impl FeModel {
                 }
                 None => (d.mass.unwrap_or(0.0), d.polar_inertia.unwrap_or(0.0), d.diametral_inertia.unwrap_or(0.0)),
             };
-            let (e1, e2) = (d.eccentricity * d.eccentricity_phase.cos(), d.eccentricity * d.eccentricity_phase.sin());
+            let (sin, cos) = libm::sincos(d.eccentricity_phase);
+            let (e1, e2) = (d.eccentricity * cos, d.eccentricity * sin);
             self.disks.push(LumpedDisk { node, mass, polar_inertia, diametral_inertia, e1, e2 });
         }
         Ok(())

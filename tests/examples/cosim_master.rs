@@ -12,11 +12,14 @@
 //!    libcosim converts), every FMU: set the pending inputs, fmi2DoStep(t_k, t_{k+1} - t_k), read
 //!    the outputs; then record and transfer.
 //!
-//! Usage: `cosim_master <rotor.fmu> <amb.fmu> <step_ns> <steps> [name=value ...]`; a value
-//! `true`/`false` sets a Boolean, any other a Real, on every FMU that declares the name.
+//! Usage: `cosim_master <rotor.fmu> <amb.fmu> <step_ns> <steps> [name=value ...] [name@k=value ...]`;
+//! a value `true`/`false` sets a Boolean, any other a Real, on every FMU that declares the name,
+//! in the first initialization sweep; `name@k=value` sets a Real input at communication point
+//! t_k instead (before the step from t_k, after the transferred inputs).
 //! Prints a line of the recorded names (`<fmu stem>.<variable>`, every Real output of each FMU
 //! in model-description order), then one line per step: the outputs at t_{k+1} in Rust's
-//! shortest round-trip notation, so the reader recovers the exact doubles.
+//! shortest round-trip notation, so the reader recovers the exact doubles; and on stderr the
+//! real-time factor of the stepping (setting the inputs, fmi2DoStep, reading the outputs).
 
 use std::io::Write;
 use std::path::Path;
@@ -57,6 +60,23 @@ fn parse_parameter(arg: &str) -> (String, Value) {
         v => Value::Real(v.parse().unwrap_or_else(|_| panic!("{arg}: not a number"))),
     };
     (name.to_string(), value)
+}
+
+/// A Real input set at communication point `step`.
+struct Scheduled {
+    step: u64,
+    name: String,
+    value: f64,
+}
+
+fn parse_scheduled(arg: &str) -> Option<Scheduled> {
+    let (name, rest) = arg.split_once('@')?;
+    let (step, value) = rest.split_once('=').unwrap_or_else(|| panic!("{arg}: expected name@k=value"));
+    Some(Scheduled {
+        step: step.parse().unwrap_or_else(|_| panic!("{arg}: {step} is not a step index")),
+        name: name.to_string(),
+        value: value.parse().unwrap_or_else(|_| panic!("{arg}: {value} is not a number")),
+    })
 }
 
 fn declares(fmu: &Fmu, name: &str) -> bool {
@@ -184,8 +204,10 @@ fn main() {
     let fmus = [Fmu::load(Path::new(&args[0])), Fmu::load(Path::new(&args[1]))];
     let step_ns: u64 = args[2].parse().expect("step_ns");
     let steps: u64 = args[3].parse().expect("steps");
-    let parameters: Vec<(String, Value)> = args[4..].iter().map(|a| parse_parameter(a)).collect();
-    for (name, _) in &parameters {
+    let (scheduled, parameters): (Vec<_>, Vec<_>) = args[4..].iter().partition(|a| a.contains('@'));
+    let parameters: Vec<(String, Value)> = parameters.iter().map(|a| parse_parameter(a)).collect();
+    let scheduled: Vec<Scheduled> = scheduled.iter().filter_map(|a| parse_scheduled(a)).collect();
+    for name in parameters.iter().map(|(n, _)| n).chain(scheduled.iter().map(|s| &s.name)) {
         assert!(fmus.iter().any(|f| declares(f, name)), "no FMU declares {name}");
     }
     let links = links(&fmus);
@@ -196,13 +218,24 @@ fn main() {
     let mut out = std::io::BufWriter::new(stdout.lock());
     let names: Vec<String> = fmus.iter().flat_map(|f| f.reals(Causality::Output).into_iter().map(move |n| format!("{}.{n}", stem(f)))).collect();
     writeln!(out, "{}", names.join(" ")).expect("write stdout");
+    let mut stepping = std::time::Duration::ZERO;
     for k in 0..steps {
+        for set in scheduled.iter().filter(|s| s.step == k) {
+            for (fmu, slave) in fmus.iter().zip(slaves.iter_mut()).filter(|(f, _)| declares(f, &set.name)) {
+                slave.queue(fmu.vr(&set.name), set.value);
+            }
+        }
         let (t, t_next) = (communication_point(k, step_ns), communication_point(k + 1, step_ns));
+        let started = std::time::Instant::now();
         step_all(&mut slaves, t, t_next - t);
+        stepping += started.elapsed();
         write_row(&mut out, &slaves);
         transfer(&mut slaves, &links);
     }
+    let wall = stepping.as_secs_f64();
+    let simulated = communication_point(steps, step_ns);
     for s in slaves.iter_mut() {
         s.inst.terminate().expect("fmi2Terminate");
     }
+    eprintln!("cosim_master: {steps} steps, {simulated} s simulated in {wall:.4} s of stepping (inputs set, fmi2DoStep, outputs read): {:.1}x real time", simulated / wall);
 }

@@ -14,12 +14,12 @@ use super::integrator::{Hold, Work};
 use super::{Inputs, Plant, State};
 
 /// exp(-x) for the small x of a coil over one clock tick (R dt / L ~ 1e-3): the (2, 2) Padé
-/// approximant, relative error below 2e-13 for x < 0.01; the library exp beyond.
+/// approximant, relative error below 2e-13 for x < 0.01; libm's exp beyond.
 fn decay(x: f64) -> f64 {
     if x < PADE_LIMIT {
         pade_decay(x)
     } else {
-        (-x).exp()
+        libm::exp(-x)
     }
 }
 
@@ -596,8 +596,8 @@ impl RelaxationCache {
 impl Relaxation {
     fn new(bandwidth: f64, dt: f64) -> Relaxation {
         let x = bandwidth * dt;
-        let mean_of = |x: f64| if x == 0.0 { 1.0 } else { -(-x).exp_m1() / x };
-        Relaxation { decay: (-x).exp(), m1: mean_of(x), m2: mean_of(2.0 * x) }
+        let mean_of = |x: f64| if x == 0.0 { 1.0 } else { -libm::expm1(-x) / x };
+        Relaxation { decay: libm::exp(-x), m1: mean_of(x), m2: mean_of(2.0 * x) }
     }
 }
 

@@ -29,7 +29,7 @@ impl InnerDamping {
             .iter()
             .enumerate()
             .map(|(k, w)| {
-                let chi = machine.log_decrement(k) * (alpha + 1.0) / (4.0 * d.reference_amplitude.powf(alpha - 1.0));
+                let chi = machine.log_decrement(k) * (alpha + 1.0) / (4.0 * libm::pow(d.reference_amplitude, alpha - 1.0));
                 modal_mass * w * w * chi
             })
             .collect();
@@ -44,7 +44,7 @@ impl InnerDamping {
             add_forces_linear_in_amplitude(&self.coefficient, omega_k, a, b, va, vb, angle, speed, ga, gb);
         } else {
             let alpha = self.alpha;
-            add_forces_of(&self.coefficient, |q: f64| q.abs().powf(alpha), omega_k, a, b, va, vb, angle, speed, ga, gb);
+            add_forces_of(&self.coefficient, |q: f64| libm::pow(q.abs(), alpha), omega_k, a, b, va, vb, angle, speed, ga, gb);
         }
     }
 }

@@ -841,7 +841,7 @@ fn rotor_forces(p: &Plant, s: &State, inp: &Inputs, tun: &Tunables, w: &mut Work
         }
     }
     if w.spin_trig.0 != s.angle {
-        w.spin_trig = (s.angle, s.angle.sin_cos());
+        w.spin_trig = (s.angle, libm::sincos(s.angle));
     }
     let (sin, cos) = w.spin_trig.1;
     if let Some(d) = &p.inner_damping {

@@ -143,11 +143,11 @@ impl LinearFlow {
         for (j, &lambda) in self.values.iter().enumerate() {
             let (c, s_over_w, w_s) = if lambda > 0.0 {
                 let w = lambda.sqrt();
-                let (s, c) = (w * h).sin_cos();
+                let (s, c) = libm::sincos(w * h);
                 (c, s / w, -w * s)
             } else if lambda < 0.0 {
                 let w = (-lambda).sqrt();
-                let (s, c) = ((w * h).sinh(), (w * h).cosh());
+                let (s, c) = (libm::sinh(w * h), libm::cosh(w * h));
                 (c, s / w, w * s)
             } else {
                 (1.0, h, 0.0)

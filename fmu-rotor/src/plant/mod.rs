@@ -6,6 +6,12 @@
 //! Conventions (shared with the controller FMU): each radial AMB axis has a "+" magnet on its +
 //! side and a "-" magnet on its - side; each pulls the rotor towards itself; Y > 0 moves the rotor
 //! towards the "+" magnet, whose gap is then S0 - Y. The axial "+" magnet is the upper one (x up).
+//!
+//! Exponentials, sines and cosines, hypot and pow come from the `libm` crate (Rust's port of
+//! musl's libm), not from the platform's C library: glibc and MinGW-w64 differ in the last bit of
+//! some results, and a three-level amplifier's switching turns a last-bit difference into a
+//! different switching instant. So the linux64 and win64 libraries of an FMU compute the same bits
+//! (tests/python/test_platforms.py).
 
 pub mod amplifier;
 pub mod coils;

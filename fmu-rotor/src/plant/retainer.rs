@@ -52,7 +52,7 @@ impl Retainer {
     /// The contact of a rotor centre at `u` moving with `v`, spinning at `omega` (11)-(16).
     pub fn contact(&self, u: [f64; 2], v: [f64; 2], omega: f64) -> Contact {
         let delta = [self.offset[0] - u[0], self.offset[1] - u[1]];
-        let distance = delta[0].hypot(delta[1]);
+        let distance = libm::hypot(delta[0], delta[1]);
         let penetration = distance - self.clearance;
         if penetration <= 0.0 {
             return Contact::default();
