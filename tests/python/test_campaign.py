@@ -6,20 +6,23 @@ does not come from the campaign machinery:
   the same run-in (no Dask, no saved state);
 - a case with an invalid value (a sensor bias of 2 m, outside the FMU's range of +-1 m) is
   recorded as failed with the FMU's message and the others finish;
-- killed (SIGKILL of the whole process group), then losing a worker process and interrupted
-  (SIGINT, as Ctrl-C) mid-way, the campaign resumes without redoing finished cases or run-ins and
-  ends with the same table as the uninterrupted run;
+- killed (SIGKILL of the whole process group), then losing a worker process mid-case and
+  interrupted (SIGINT to the process group, as Ctrl-C) while it waits in a known state (two more
+  cases recorded, the lost case run again by another worker), the campaign resumes without
+  redoing finished cases or run-ins and ends with the same table as the uninterrupted run;
 - the HTML report, rendered by headless Chromium, has every image decoded (a script in the page
   checks naturalWidth) and the screenshot shows the figures' line colours;
 - the large example spec expands to the number of cases and run-in groups its lists give.
 """
 
 import math
+import os
 import shutil
 import signal
 import subprocess
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -122,8 +125,32 @@ def test_failing_case_is_recorded_with_its_error_and_the_others_finish(campaign)
 
 def _campaign_cli(spec: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
     """scripts/campaign in its own process group (so a SIGKILL of the group takes its workers)."""
-    cmd = [sys.executable, str(CAMPAIGN), str(spec), "--out", str(out), "--workers", "2", "--no-progress", *extra]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=300, start_new_session=True)
+    return subprocess.run(_campaign_cmd(spec, out, *extra), capture_output=True, text=True, timeout=300, start_new_session=True)
+
+
+def _campaign_cmd(spec: Path, out: Path, *extra: str) -> list[str]:
+    return [sys.executable, str(CAMPAIGN), str(spec), "--out", str(out), "--workers", "2", "--no-progress", *extra]
+
+
+def _interrupt_when_paused(cmd: list[str]) -> tuple[int, str]:
+    """Runs the campaign in its own process group, waits until it says it is paused (it then
+    records nothing more), sends SIGINT to the group as Ctrl-C in a terminal does, and returns
+    (exit code, stderr). A watchdog kills the group after 300 s."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    watchdog = threading.Timer(300, lambda: os.killpg(proc.pid, signal.SIGKILL))
+    watchdog.start()
+    try:
+        lines = []
+        for line in proc.stderr:
+            lines.append(line)
+            if line.startswith("campaign: paused after"):
+                os.killpg(proc.pid, signal.SIGINT)
+                break
+        lines.append(proc.stderr.read())
+        return proc.wait(), "".join(lines)
+    finally:
+        watchdog.cancel()
+        proc.stderr.close()
 
 
 def test_killed_then_interrupted_campaign_resumes_to_the_same_table(campaign, tmp_path):
@@ -132,16 +159,24 @@ def test_killed_then_interrupted_campaign_resumes_to_the_same_table(campaign, tm
     killed = _campaign_cli(spec, out, "--no-report", "--crash-after", "2")
     assert killed.returncode == -signal.SIGKILL, killed.stderr[-2000:]
     assert len(Journal(out / "journal.jsonl").load()) == 2
-    # This run also loses a worker process (SIGKILL) mid-case after its first case: Dask's
-    # nanny starts a new one and the lost task runs again.
-    interrupted = _campaign_cli(spec, out, "--no-report", "--kill-worker-after", "1", "--interrupt-after", "2")
-    assert interrupted.returncode == 130, interrupted.stderr[-2000:]
-    assert "killed worker" in interrupted.stderr and "interrupted" in interrupted.stderr
+    # The second run loses the worker process of its first case (SIGKILL mid-case: Dask's nanny
+    # starts a new one and the lost task runs again), records two cases, pauses until that case
+    # has run again, and is interrupted there.
+    marker = tmp_path / "killed-worker"
+    code, stderr = _interrupt_when_paused(_campaign_cmd(spec, out, "--no-report", "--kill-worker-once", str(marker),
+                                                        "--pause-after", "2"))
+    assert code == 130, stderr[-2000:]
+    assert "campaign: paused after 2 cases" in stderr and "interrupted; 2 cases recorded" in stderr
     assert len(Journal(out / "journal.jsonl").load()) == 4
+    killed_worker = dict(f.split("=", 1) for f in marker.read_text().split())
     finished = _campaign_cli(spec, out, "--no-report")
     assert finished.returncode == 0, finished.stderr[-2000:]
     lines = (out / "journal.jsonl").read_text().splitlines()
     assert len(lines) == len(plan.cases) == 6  # no case recorded twice: none was redone
+    records = Journal(out / "journal.jsonl").load()
+    # The case whose worker died was finished by another worker process.
+    assert records[killed_worker["case"]]["status"] == "ok"
+    assert records[killed_worker["case"]]["worker"] != killed_worker["worker"]
     run_ins = (out / "run_ins.jsonl").read_text().splitlines()
     assert len(run_ins) == 1  # the run-in computed once over the three runs
     resumed = pd.read_parquet(out / "signatures.parquet")

@@ -20,9 +20,9 @@ def _run_parser(doc: str) -> argparse.ArgumentParser:
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--no-report", action="store_true", help="no report.html")
     ap.add_argument("--retry-failed", action="store_true", help="run the cases recorded as failed again")
-    ap.add_argument("--interrupt-after", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--pause-after", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--crash-after", type=int, help=argparse.SUPPRESS)
-    ap.add_argument("--kill-worker-after", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--kill-worker-once", help=argparse.SUPPRESS)
     return ap
 
 
@@ -34,8 +34,8 @@ def main(argv: list[str], doc: str) -> int:
     args = _run_parser(doc).parse_args(argv)
     opts = Options(scheduler=args.scheduler, workers=args.workers, branch=not args.no_branch,
                    progress=not args.no_progress, report=not args.no_report, retry_failed=args.retry_failed,
-                   interrupt_after=args.interrupt_after, crash_after=args.crash_after,
-                   kill_worker_after=args.kill_worker_after)
+                   pause_after=args.pause_after, crash_after=args.crash_after,
+                   kill_worker_once=args.kill_worker_once)
     try:
         outcome = run_campaign(args.spec, args.out, opts)
     except (SpecError, fmus.ToolError, FileNotFoundError) as e:

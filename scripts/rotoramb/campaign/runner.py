@@ -58,14 +58,18 @@ class Options:
     report: bool = True
     retry_failed: bool = False
     """Run the cases the journal holds as failed again (their new record supersedes the old)."""
-    interrupt_after: int | None = None
-    """Testing aid: send SIGINT to this process after this many newly recorded cases (Ctrl-C)."""
+    pause_after: int | None = None
+    """Testing aid: after this many newly recorded cases, record no more, print "campaign: paused"
+    on stderr and wait for Ctrl-C (SIGINT) or SIGTERM; with `kill_worker_once`, only once the case
+    whose worker was killed has finished on another worker."""
     crash_after: int | None = None
     """Testing aid: SIGKILL this process (its process group, when it leads one) after this many
     newly recorded cases."""
-    kill_worker_after: int | None = None
-    """Testing aid (LocalCluster): after this many newly recorded cases, SIGKILL a worker process
-    that is running a task, as a lost machine would."""
+    kill_worker_once: str | None = None
+    """Testing aid: a marker file's path. The worker process that runs the first case of this call
+    SIGKILLs itself mid-case (after restoring the run-in state), as a lost machine would, unless
+    the marker exists; it writes the marker first (its address, pid and the case id), so the task
+    Dask runs again on another worker goes through."""
 
 
 def default_out(spec_name: str) -> Path:
@@ -117,7 +121,8 @@ class _Session:
         self.fmus = _ship_fmus(client, fmu_paths, is_local)
         self.report_ids = set(plan.report_case_ids())
         self.recorded = 0
-        self.killed_worker = False
+        self.dying = None
+        """The future of the case whose worker kills itself (kill_worker_once)."""
         self.failed = 0
         self.compute_s = 0.0
 
@@ -137,6 +142,8 @@ class _Session:
                 else:
                     self.compute_s = time.perf_counter() - t0
                     self._record_case(item, fut, self.compute_s)
+                    if fut is self.dying:
+                        self.dying = None  # finished (on its second worker): nothing to wait for
                     bar.update(1)
                     bar.set_postfix(failed=self.failed, rate=f"{60 * self.recorded / max(time.perf_counter() - t0, 1e-9):.1f}/min")
                     self._testing_aids()
@@ -172,10 +179,13 @@ class _Session:
                 f = client.submit(tasks.run_in, g, self.fmus, key=f"run-in-{g.id}", pure=False, priority=10)
                 run_ins[g.id] = f
                 futures[f] = ("run-in", g)
-        for c in todo:
+        for i, c in enumerate(todo):
+            die_once = self.opts.kill_worker_once if i == 0 else None
             f = client.submit(tasks.run_case, c, run_ins[c.group.id], self.fmus, self.machine_text,
-                              c.id in self.report_ids, key=f"case-{c.id}", pure=False)
+                              c.id in self.report_ids, die_once, key=f"case-{c.id}", pure=False)
             futures[f] = ("case", c)
+            if die_once:
+                self.dying = f
         return futures
 
     def _record_run_in(self, group, fut) -> None:
@@ -209,18 +219,19 @@ class _Session:
             if os.getpgid(0) == os.getpid():
                 os.killpg(0, signal.SIGKILL)
             os.kill(os.getpid(), signal.SIGKILL)
-        # A worker is killed mid-case: at the first recorded case from `kill_worker_after` on at
-        # which one is busy (with fast cases both may be idle at a given record), before any
-        # interrupt of the same record.
-        if self.opts.kill_worker_after is not None and not self.killed_worker and self.recorded >= self.opts.kill_worker_after:
-            busy = [w for w, keys in self.client.processing().items() if keys]
-            if busy:
-                pid = self.client.run(os.getpid, workers=busy[:1])[busy[0]]
-                os.kill(pid, signal.SIGKILL)
-                self.killed_worker = True
-                print(f"campaign: killed worker {busy[0]} (pid {pid}, testing aid)", file=sys.stderr)
-        if self.opts.interrupt_after is not None and self.recorded == self.opts.interrupt_after:
-            os.kill(os.getpid(), signal.SIGINT)
+        if self.opts.pause_after is not None and self.recorded == self.opts.pause_after:
+            self._pause()
+
+    def _pause(self) -> None:
+        """Records nothing more until a signal ends the run (KeyboardInterrupt from SIGINT, or
+        SIGTERM's handler): the state a test interrupts in, whatever the cases still running do."""
+        if self.dying is not None:
+            from distributed import wait
+
+            wait(self.dying)  # its worker killed itself and Dask ran it again elsewhere
+        print(f"campaign: paused after {self.recorded} cases (testing aid)", file=sys.stderr, flush=True)
+        while True:
+            time.sleep(3600)  # a signal ends the sleep and raises here
 
 
 def _error_text(fut) -> str:

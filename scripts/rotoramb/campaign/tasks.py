@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import signal
 import tempfile
 import time
 from dataclasses import dataclass
@@ -72,14 +73,18 @@ def run_in(group: Group, fmus: Sequence) -> RunIn:
     return RunIn(state, **_times(t0, t1))
 
 
-def run_case(case: Case, start: RunIn, fmus: Sequence, machine_text: str, keep_trace: bool = False) -> dict:
-    """The case branched from its group's saved state."""
+def run_case(case: Case, start: RunIn, fmus: Sequence, machine_text: str, keep_trace: bool = False,
+             die_once: str | None = None) -> dict:
+    """The case branched from its group's saved state. `die_once` (a testing aid, a marker file's
+    path): unless the marker exists, write it and SIGKILL this process once the state is restored."""
     t0 = time.perf_counter()
     state = start.state
     m = machine_from_text(machine_text)
     with Pair(fmus, case.group.step) as pair:
         t1 = time.perf_counter()
         _guarded(pair, lambda: pair.restore(state))
+        if die_once is not None:
+            _die_once(die_once, case)
         out = _guarded(pair, lambda: _fault_run(pair, case, m, keep_trace))
     out.update(_times(t0, t1))
     return out
@@ -163,6 +168,19 @@ def _guarded(pair: Pair, action):
         if log:
             raise RuntimeError(f"{type(e).__name__}: {e}; FMU log: " + " | ".join(log[-5:])) from None
         raise
+
+
+def _die_once(marker: str, case: Case) -> None:
+    """Writes the marker (worker address, pid, case id) and SIGKILLs this process, unless the
+    marker exists: the task's second run goes through."""
+    try:
+        fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+    except FileExistsError:
+        return
+    os.write(fd, f"worker={_worker()} pid={os.getpid()} case={case.id}\n".encode())
+    os.fsync(fd)
+    os.close(fd)
+    os.kill(os.getpid(), signal.SIGKILL)
 
 
 def _worker() -> str:
