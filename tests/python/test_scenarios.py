@@ -4,7 +4,9 @@ against an expectation that does not come from the scenario itself:
 - the analytic rigid-rotor loop (numpy) against the closed-form characteristic polynomial of the
   zero-order-hold plant without sensor lag, and its lower edge against ks/ki;
 - levitation: the rotor starts where the stop's stiffness puts it under its weight and comes to
-  the centre, without touching a retainer;
+  the centre, without touching a retainer; the magnets' pull the plot shows (the paper's force law
+  on the FMU's coil currents and axial position) is the FMU's net axial force plus the weight
+  wherever the rotor is clear of its stops, and comes to the weight;
 - the stability map of a rigid rotor (a short thick cylinder this test writes, bending modes above
   7 kHz) against the analytic rigid-rotor region, within one grid cell;
 - the run-up: the amplitude peaks within 5% of a critical speed of the Campbell diagram computed
@@ -89,8 +91,10 @@ def test_levitate_lifts_off_the_stop_to_the_centre(tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "within 10% of the centre" in proc.stdout
     s = json.loads((out / "summary.json").read_text())
-    for f in ("levitate_axial.png", "levitate_radial.png", "levitate.csv"):
+    for f in ("levitate.png", "levitate.csv"):
         assert (out / f).stat().st_size > 1000, f
+    # Vertical and not spinning: nothing to plot radially, and no radial plot.
+    assert s["files"]["plots"] == ["levitate.png"] and not (out / "levitate_radial.png").exists()
     raw = MachineFile(EXAMPLES["test-stand"]).raw
     ax = raw["axial_amb"][0]
     stop = float(ax["lower_stop_clearance"].split()[0]) * 1e-3
@@ -106,6 +110,17 @@ def test_levitate_lifts_off_the_stop_to_the_centre(tmp_path):
     assert a["overshoot_um"] < stop * 1e6
     assert s["max_radial_excursion_um"] < 0.1 * s["retainer_clearance_um"]
     assert sum(s["retainer_touchdowns"].values()) == 0
+    # The plotted pull against the FMU's own net force (magnets, stops and weight).
+    with open(out / "levitate.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    x, net, pull = (np.array([float(r[c]) for r in rows]) for c in ("axial.x.position", "axial.x.force", "axial.x.magnet_force"))
+    weight = mass * 9.81
+    assert s["weight_N"] == pytest.approx(weight, rel=1e-12)
+    clear = np.abs(x) < stop
+    assert clear.sum() > 0.9 * len(x)
+    assert np.max(np.abs(net[clear] + weight - pull[clear])) < 1e-6 * np.max(pull)
+    assert a["final_magnet_force_N"] == pytest.approx(weight, rel=1e-3)
+    assert a["max_magnet_force_N"] > weight  # it had to accelerate the rotor off the stop
 
 
 # --- the stability map of a rigid rotor ----------------------------------------------------------------

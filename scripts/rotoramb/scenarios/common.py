@@ -101,6 +101,22 @@ class RadialBearing:
     amplifier: Mapping | None
 
 
+@dataclass(frozen=True)
+class AxialBearing:
+    name: str
+    magnet: Magnet
+    lower_stop: float
+    """Travel from the centre down to the lower stop (m)."""
+    upper_stop: float
+    stop_stiffness: float
+
+    def magnet_force(self, x: np.ndarray, i_plus: np.ndarray, i_minus: np.ndarray) -> np.ndarray:
+        """The magnets' net force on the rotor, up (N): the upper ("+") magnet pulls with
+        C (I+ / (S0 - x))^2, the lower with C (I- / (S0 + x))^2 (section D, x up)."""
+        m = self.magnet
+        return m.C * ((np.asarray(i_plus) / (m.S0 - x)) ** 2 - (np.asarray(i_minus) / (m.S0 + x)) ** 2)
+
+
 class Machine:
     """The machine file, parsed (`raw`) and in SI where the scenarios need it."""
 
@@ -123,6 +139,12 @@ class Machine:
                 magnet=magnet(b["magnet"]), sensor_position=quantity(s.get("position", b["position"])),
                 T1=quantity(s.get("T1", 0.0)), t0=quantity(b.get("sampling_offset", 0.0)), amplifier=b.get("amplifier")))
         self.axial_names = [a["name"] for a in self.raw.get("axial_amb", [])]
+        self.axial: list[AxialBearing] = [
+            AxialBearing(name=a["name"], magnet=magnet(a["magnet"]), lower_stop=quantity(a["lower_stop_clearance"]),
+                         upper_stop=quantity(a["upper_stop_clearance"]), stop_stiffness=quantity(a["stop_stiffness"]))
+            for a in self.raw.get("axial_amb", [])]
+        self.vertical = self.raw.get("orientation", "horizontal") == "vertical"
+        self.gravity = quantity(self.raw.get("gravity", 9.80665))
         self.retainers = [r["name"] for r in self.raw.get("retainer", [])]
         self.retainer_clearance = {r["name"]: quantity(r["bore_radius"]) - quantity(r["rotor_radius"])
                                    for r in self.raw.get("retainer", [])}
