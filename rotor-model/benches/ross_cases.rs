@@ -10,12 +10,21 @@
 //! freq case=<name> rpm=<r> w=<w1>,<w2>,...   (the first six whirl frequencies, rad/s)
 //! ```
 //!
+//! The timed lines end with `others=<cores> steal=<%> load1=<x>` (tests/src/load.rs). With
+//! `--once <case>` (friswell6, friswell48, uniform500, campbell20, campbell100) it runs that
+//! figure's computation once, untimed, for `valgrind --tool=callgrind`
+//! (scripts/rotoramb/bench_profile.py).
+//!
 //! Run with `cargo bench -p rotor-model --bench ross_cases` (or `scripts/bench`, which also runs ROSS).
 
 use machine::Machine;
 use rotor_model::{campbell, ModalModel};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
+
+#[path = "../../tests/src/load.rs"]
+mod load;
+use load::Load;
 
 /// ROSS's steel (`ross.materials.steel`): E = 211 GPa, G = 81.2 GPa, rho = 7810 kg/m^3.
 const STEEL: &str = "[materials.steel]\nE = 211e9\nG = 81.2e9\nnu = 0.29926108\nrho = 7810\n";
@@ -78,21 +87,60 @@ fn first_whirl(m: &Machine, speed: f64) -> Vec<f64> {
     all
 }
 
+const CASES: [(&str, [u32; 3]); 3] = [("friswell6", [2, 2, 2]), ("friswell48", [16, 16, 16]), ("uniform500", [167, 167, 166])];
+
+/// The speeds of a Campbell diagram of `count` speeds, 0 to 4000 rpm.
+fn campbell_speeds(count: usize) -> Vec<f64> {
+    (0..count).map(|i| rpm(4000.0) * i as f64 / (count - 1) as f64).collect()
+}
+
+/// What a Campbell row times: the modal model from the machine, then the diagram (what ROSS's
+/// run_campbell does from its Rotor).
+fn campbell_from_machine(machine: &Machine, speeds: &[f64]) -> Vec<campbell::CampbellPoint> {
+    let (_, _, model) = ModalModel::build(machine).unwrap();
+    campbell::campbell(model.modal_mass, &model.gyroscopic, &model.conservative_stiffness(), speeds).unwrap()
+}
+
+/// `--once <case>`: the row's computation once, from the parsed machine (for callgrind, which
+/// counts from `computation` on: the machine text is parsed before).
+fn once(case: &str) {
+    if let Some(count) = case.strip_prefix("campbell") {
+        let machine = Machine::from_toml(&friswell_text([2, 2, 2])).unwrap();
+        let speeds = campbell_speeds(count.parse().expect("campbell<speeds>"));
+        black_box(computation(|| campbell_from_machine(&machine, &speeds)));
+    } else {
+        let (_, elements) = CASES.iter().find(|(n, _)| *n == case).unwrap_or_else(|| panic!("no case {case}"));
+        let machine = Machine::from_toml(&friswell_text(*elements)).unwrap();
+        black_box(computation(|| ModalModel::build(&machine).unwrap()));
+    }
+}
+
+/// The measured computation of `--once`, by this name for callgrind's `--toggle-collect`.
+#[inline(never)]
+fn computation<T>(f: impl FnOnce() -> T) -> T {
+    f()
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(i) = args.iter().position(|a| a == "--once") {
+        once(&args[i + 1]);
+        return;
+    }
     // `cargo bench` passes `--bench`; a filter argument picks cases by name.
-    let filter: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let filter: Vec<String> = args.into_iter().filter(|a| !a.starts_with("--")).collect();
     let wanted = |name: &str| filter.is_empty() || filter.iter().any(|f| name.contains(f.as_str()));
     let budget = Duration::from_secs(2);
-    let cases: [(&str, [u32; 3]); 3] = [("friswell6", [2, 2, 2]), ("friswell48", [16, 16, 16]), ("uniform500", [167, 167, 166])];
-    for (name, elements) in cases {
+    for (name, elements) in CASES {
         if !wanted(name) {
             continue;
         }
         let machine = Machine::from_toml(&friswell_text(elements)).unwrap();
         let (fe, basis, _) = ModalModel::build(&machine).unwrap();
         let n: u32 = elements.iter().sum();
+        let load = Load::now();
         let times = time(budget, || ModalModel::build(&machine).unwrap());
-        println!("modal case={name} elements={n} dofs={} modes={} {}", fe.dofs(), basis.len(), stats(&times));
+        println!("modal case={name} elements={n} dofs={} modes={} {} {}", fe.dofs(), basis.len(), stats(&times), load.fields());
         for r in [0.0, 4000.0] {
             let w: Vec<String> = first_whirl(&machine, rpm(r)).iter().map(|w| format!("{w:.6}")).collect();
             println!("freq case={name} rpm={r} w={}", w.join(","));
@@ -102,19 +150,17 @@ fn main() {
     if wanted("campbell") || wanted(name) {
         let machine = Machine::from_toml(&friswell_text([2, 2, 2])).unwrap();
         for count in [20usize, 100] {
-            let speeds: Vec<f64> = (0..count).map(|i| rpm(4000.0) * i as f64 / (count - 1) as f64).collect();
-            // From the machine: the modal model, then the diagram (what ROSS's run_campbell does from its Rotor).
-            let full = time(budget, || {
-                let (_, _, model) = ModalModel::build(&machine).unwrap();
-                campbell::campbell(model.modal_mass, &model.gyroscopic, &model.conservative_stiffness(), &speeds).unwrap()
-            });
+            let speeds = campbell_speeds(count);
+            let load = Load::now();
+            let full = time(budget, || campbell_from_machine(&machine, &speeds));
+            let load = load.fields();
             // The diagram alone from a built modal model.
             let (_, _, model) = ModalModel::build(&machine).unwrap();
             let stiffness = model.conservative_stiffness();
             let pencil = time(budget, || campbell::campbell(model.modal_mass, &model.gyroscopic, &stiffness, &speeds).unwrap());
             let p = stats(&pencil);
             let pm = p.split(' ').find(|s| s.starts_with("median_s=")).unwrap().trim_start_matches("median_s=");
-            println!("campbell case={name} speeds={count} {} pencil_median_s={pm}", stats(&full));
+            println!("campbell case={name} speeds={count} {} pencil_median_s={pm} {load}", stats(&full));
         }
     }
 }

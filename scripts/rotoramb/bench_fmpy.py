@@ -3,16 +3,20 @@ from out/bench/cases.txt, which bench_fmus.py writes), co-simulated by a minimal
 master on FMPy's FMU2Slave, as a Python user drives the FMUs. Prints the same lines as the Rust
 bench with `master=fmpy`:
 
-    cosim case=<c> group=<g> seconds=<s> runs=<n> median_rtf=<x> us_per_step=<t>
-    overhead case=<c> call=<pair_step|exchange|amb_step|rotor_step> runs=<n> ns_per_call=<t>
+    cosim case=<c> group=<g> seconds=<s> runs=<n> median_rtf=<x> min_rtf=<x> max_rtf=<x> us_per_step=<t> <load>
+    overhead case=<c> call=<pair_step|exchange|amb_step|rotor_step> runs=<n> ns_per_call=<t> <load>
+
+(<load>: others=<cores> steal=<%> load1=<x>, machine_load.py.)
 
     .venv/bin/python scripts/rotoramb/bench_fmpy.py [group or case ...]   (groups: fmu, overhead)
+    .venv/bin/python scripts/rotoramb/bench_fmpy.py --steps <fmpy|fmpy-arrays> <case> <n>   (for callgrind)
 
 Each figure is the median of five runs after a warm-up.
 """
 
 from __future__ import annotations
 
+import os
 import statistics
 import sys
 import tempfile
@@ -20,6 +24,7 @@ import time
 from pathlib import Path
 
 from fmpy import extract, read_model_description
+from machine_load import Load  # scripts/rotoramb/, this script's folder
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2True, fmi2ValueReference
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -131,9 +136,12 @@ class ArrayPair(Pair):
 def cosim_row(kind: type[Pair], case: dict[str, str], rotor: Unit, amb: Unit, seconds: float) -> None:
     n = round(seconds / H)
     walls = []
+    load = None
     for run in range(RUNS + 1):
         pair = kind(rotor, amb, reals={"spin.initial_speed": float(case["rated"])})
         steps = n // 5 if run == 0 else n
+        if run == 1:
+            load = Load()
         start = time.perf_counter()
         for _ in range(steps):
             pair.step()
@@ -142,7 +150,21 @@ def cosim_row(kind: type[Pair], case: dict[str, str], rotor: Unit, amb: Unit, se
         pair.free()
     wall = statistics.median(walls)
     print(f"cosim master={kind.master} case={case['case']} group={case['group']} seconds={seconds:g} runs={RUNS} "
-          f"median_rtf={seconds / wall:.4f} us_per_step={wall / n * 1e6:.4f}", flush=True)
+          f"median_rtf={seconds / wall:.4f} min_rtf={seconds / max(walls):.4f} max_rtf={seconds / min(walls):.4f} "
+          f"us_per_step={wall / n * 1e6:.4f} {load.fields()}", flush=True)
+
+
+def profiled_steps(kind: type[Pair], case: dict[str, str], rotor: Unit, amb: Unit, steps: int) -> None:
+    """For callgrind (bench_profile.py): `steps` communication steps of the case's row between two
+    calls of os.getppid (libc's getppid, called nowhere else here), before which the profile dumps
+    its counts (--dump-before=getppid): the second dump holds the steps alone, the Python
+    interpreter's work included."""
+    pair = kind(rotor, amb, reals={"spin.initial_speed": float(case["rated"])})
+    os.getppid()
+    for _ in range(steps):
+        pair.step()
+    os.getppid()
+    pair.free()
 
 
 def per_call(calls: int, f) -> float:
@@ -165,6 +187,7 @@ def overhead_rows(kind: type[Pair], case: dict[str, str], rotor: Unit, amb: Unit
     reals, flags = linear_flags(rotor) if linear else ({}, {})
     pair = kind(rotor, amb, reals, flags)
     calls = 20_000
+    load = Load()
     step = per_call(calls, pair.step)
 
     def amb_alone():
@@ -173,15 +196,24 @@ def overhead_rows(kind: type[Pair], case: dict[str, str], rotor: Unit, amb: Unit
 
     exchange = per_call(calls, pair.exchange)
     amb_step = per_call(calls, amb_alone)
+    fields = load.fields()
     for call, ns in (("pair_step", step), ("exchange", exchange), ("amb_step", amb_step),
                      ("rotor_step", step - exchange - amb_step)):
-        print(f"overhead master={kind.master} case={case['case']} call={call} runs={RUNS} calls={calls} ns_per_call={ns:.1f}", flush=True)
+        print(f"overhead master={kind.master} case={case['case']} call={call} runs={RUNS} calls={calls} ns_per_call={ns:.1f} {fields}",
+              flush=True)
     pair.free()
 
 
 def main(argv: list[str]) -> None:
-    filters = [a for a in argv if not a.startswith("--")]
     cases = read_cases(ROOT / "out" / "bench" / "cases.txt")
+    if argv[:1] == ["--steps"]:
+        master, name, steps = argv[1:4]
+        kind = {k.master: k for k in (Pair, ArrayPair)}[master]
+        case = next(c for c in cases if c["case"] == name)
+        with tempfile.TemporaryDirectory(prefix="bench-fmpy-") as tmp:
+            profiled_steps(kind, case, Unit(case["rotor"], tmp, name + "-rotor"), Unit(case["amb"], tmp, name + "-amb"), int(steps))
+        return
+    filters = [a for a in argv if not a.startswith("--")]
 
     def wanted(group: str, case: dict[str, str]) -> bool:
         return not filters or any(f == group or f in case["case"] for f in filters)

@@ -1,20 +1,32 @@
-"""The profile rows of scripts/bench: instruction counts (valgrind --tool=callgrind, repeatable under
-load, unlike times) of the communication steps of tests/benches/fmu_suite.rs's cases (every case
-of out/bench/cases.txt), with
-collection toggled on inside the FMI calls only (fmi2DoStep, fmi2GetReal, fmi2SetReal: neither
-instantiation nor initialization is counted), split into the rotor model's doStep, the
-controller's, the get/set of the exchange and the rest (the FMI wrappers), and the functions
-that dominate (exclusive cost, summed over inlined source files). Prints one line per case:
+"""The instruction counts of scripts/bench (valgrind --tool=callgrind): the load-independent figure
+beside each wall-clock row, since instructions, unlike times, do not move with what else the
+machine runs.
 
-    profile case=<c> steps=<n> ir_per_step=<n> exchange=<n> do_steps=<n> top=<fn>:<pct>;...
+- Rust master (tests/benches/fmu_suite.rs `--steps`, every case of out/bench/cases.txt; the fmu
+  cases with both amplifiers): collection toggled on inside the FMI calls only (fmi2DoStep,
+  fmi2GetReal, fmi2SetReal: neither instantiation nor initialization counts), per communication
+  step, split into both FMUs' doSteps and the get/set of the exchange, with the functions that
+  dominate (exclusive cost, summed over inlined source files);
+- FMPy masters (bench_fmpy.py `--steps`, the fmu cases): the counts between two marker calls
+  (--dump-before=getppid) around the steps, per communication step, the Python interpreter and
+  FMPy included;
+- the modal and Campbell rows (rotor-model/benches/ross_cases.rs `--once`): one computation, from
+  the parsed machine, collection toggled on inside it.
 
-and writes the 25 costliest functions to out/bench/profile-<case>.txt.
+Prints one line per figure:
 
-    .venv/bin/python scripts/rotoramb/bench_profile.py <fmu_suite binary> [case ...]
+    profile case=<c> master=rust amplifier=<a> steps=<n> ir_per_step=<n> exchange=<n> do_steps=<n> top=<fn>:<pct>;...
+    profile case=<c> master=<fmpy|fmpy-arrays> amplifier=switching steps=<n> ir_per_step=<n>
+    profile case=<modal or campbell case> master=rust ir=<n>
+
+and writes the 25 costliest functions of each Rust-master case to out/bench/profile-<case>.txt.
+
+    .venv/bin/python scripts/rotoramb/bench_profile.py --fmu-suite <binary> [--ross-cases <binary>] [group or case ...]
 """
 
 from __future__ import annotations
 
+import argparse
 import re
 import subprocess
 import sys
@@ -52,22 +64,57 @@ def annotate(path: Path, inclusive: bool) -> str:
     return subprocess.run(args, capture_output=True, text=True, check=True).stdout
 
 
-def profile(binary: str, case: str, steps: int) -> str:
-    data = OUT / f"callgrind-{case}.out"
+def profile(binary: str, case: str, steps: int, averaged: bool = False) -> str:
+    amplifier = "averaged" if averaged else "switching"
+    tag = f"{case}-averaged" if averaged else case
+    data = OUT / f"callgrind-{tag}.out"
     cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={data}", "--toggle-collect=fmi2DoStep",
            "--toggle-collect=fmi2GetReal", "--toggle-collect=fmi2SetReal", binary, "--steps", case, str(steps)]
-    subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=ROOT)
+    subprocess.run(cmd + (["averaged"] if averaged else []), capture_output=True, text=True, check=True, cwd=ROOT)
     exclusive = costs(annotate(data, False))
     total = sum(exclusive.values())
     inclusive = costs(annotate(data, True), max)
     parts = {"exchange": inclusive.get(EXCHANGE, 0), "do_steps": inclusive.get(DO_STEP, 0)}
     top = sorted(exclusive.items(), key=lambda kv: -kv[1])
-    (OUT / f"profile-{case}.txt").write_text(
-        f"callgrind, {steps} communication steps of {case}, collected inside fmi2DoStep/GetReal/SetReal: {total} instructions\n"
+    (OUT / f"profile-{tag}.txt").write_text(
+        f"callgrind, {steps} communication steps of {case} ({amplifier} amplifiers), collected inside fmi2DoStep/GetReal/SetReal: {total} instructions\n"
         + "".join(f"{c:>14,} {100 * c / total:5.1f}%  {f}\n" for f, c in top[:25]))
     shown = ";".join(f"{short(f)}:{100 * c / total:.1f}" for f, c in top[:5])
     fields = " ".join(f"{k}={v / steps:.0f}" for k, v in parts.items())
-    return f"profile case={case} steps={steps} ir_per_step={total / steps:.0f} {fields} top={shown}"
+    return f"profile case={case} master=rust amplifier={amplifier} steps={steps} ir_per_step={total / steps:.0f} {fields} top={shown}"
+
+
+def total_instructions(data: Path) -> int:
+    """The events total of one callgrind output file."""
+    for line in data.read_text().splitlines():
+        if line.startswith(("totals:", "summary:")):
+            return int(line.split()[1])
+    raise ValueError(f"{data}: no totals line")
+
+
+def profile_fmpy(python: str, master: str, case: str, steps: int) -> str:
+    """The instructions of `steps` communication steps through FMPy: the dump taken at the second
+    marker call holds what ran since the first."""
+    base = OUT / f"callgrind-{case}-{master}.out"
+    for old in OUT.glob(f"{base.name}*"):
+        old.unlink()
+    cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={base}", "--dump-before=getppid",
+           python, str(ROOT / "scripts" / "rotoramb" / "bench_fmpy.py"), "--steps", master, case, str(steps)]
+    subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=ROOT)
+    dumps = sorted(OUT.glob(f"{base.name}.*"), key=lambda p: int(p.name.rsplit(".", 1)[1]))
+    if len(dumps) < 2:
+        raise RuntimeError(f"callgrind wrote {len(dumps)} dumps for {master} {case}, expected the two markers")
+    # Dump 1: up to the first marker (start-up); dump 2: the steps up to the second marker.
+    steps_ir = total_instructions(dumps[1])
+    return f"profile case={case} master={master} amplifier=switching steps={steps} ir_per_step={steps_ir / steps:.0f}"
+
+
+def profile_once(binary: str, case: str) -> str:
+    """One modal or Campbell computation of ross_cases.rs (`--once`)."""
+    data = OUT / f"callgrind-{case}.out"
+    cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={data}", "--toggle-collect=*computation*", binary, "--once", case]
+    subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=ROOT)
+    return f"profile case={case} master=rust ir={total_instructions(data)}"
 
 
 def short(function: str) -> str:
@@ -76,12 +123,37 @@ def short(function: str) -> str:
     return "::".join(name.split("::")[-2:]).replace(" ", "")
 
 
+ONCE_CASES = {"friswell6": "modal", "friswell48": "modal", "uniform500": "modal", "campbell20": "campbell", "campbell100": "campbell"}
+FMPY_MASTERS = ("fmpy", "fmpy-arrays")
+
+
 def main(argv: list[str]) -> None:
-    binary, *wanted = argv
-    for line in (OUT / "cases.txt").read_text().splitlines():
-        case = dict(f.split("=", 1) for f in line.split())
-        if not wanted or any(w == "profile" or w in case["case"] for w in wanted):
-            print(profile(binary, case["case"], STEPS[case["group"]]), flush=True)
+    ap = argparse.ArgumentParser(description="callgrind instruction counts of scripts/bench's rows")
+    ap.add_argument("--fmu-suite", help="the tests/benches/fmu_suite.rs binary")
+    ap.add_argument("--ross-cases", help="the rotor-model/benches/ross_cases.rs binary")
+    ap.add_argument("--python", default=sys.executable, help="the Python of the FMPy rows")
+    ap.add_argument("wanted", nargs="*", help="groups (fmu scaling overhead linear modal campbell profile) or cases")
+    args = ap.parse_args(argv)
+    every = not args.wanted or "profile" in args.wanted
+
+    def wanted(group: str, case: str) -> bool:
+        return every or any(w == group or w in case for w in args.wanted)
+
+    if args.fmu_suite:
+        for line in (OUT / "cases.txt").read_text().splitlines():
+            case = dict(f.split("=", 1) for f in line.split())
+            name, group = case["case"], case["group"]
+            if not wanted(group, name):
+                continue
+            print(profile(args.fmu_suite, name, STEPS[group]), flush=True)
+            if group == "fmu":
+                print(profile(args.fmu_suite, name, STEPS[group], averaged=True), flush=True)
+                for master in FMPY_MASTERS:
+                    print(profile_fmpy(args.python, master, name, STEPS[group]), flush=True)
+    if args.ross_cases:
+        for name, group in ONCE_CASES.items():
+            if wanted(group, name):
+                print(profile_once(args.ross_cases, name), flush=True)
 
 
 if __name__ == "__main__":

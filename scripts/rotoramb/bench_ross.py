@@ -25,6 +25,8 @@ import warnings
 
 import numpy as np
 
+from machine_load import Load  # scripts/rotoramb/, this script's folder
+
 # ross imports ccp, whose CoolProp complains (from C, on both streams) about a missing REFPROP
 # library on import: silence the two file descriptors while importing.
 _saved = [os.dup(1), os.dup(2)]
@@ -79,17 +81,20 @@ def timed(rotor, f, warm=True):
         rotor.run_modal.cache_clear()
         f()
     times = []
+    load = Load()
     start = time.perf_counter()
     while len(times) < 5 or (time.perf_counter() - start < BUDGET and len(times) < 1001):
         rotor.run_modal.cache_clear()
         t = time.perf_counter()
         f()
         times.append(time.perf_counter() - t)
-    return sorted(times)
+    return sorted(times), load.fields()
 
 
-def stats(times):
-    return f"runs={len(times)} median_s={np.median(times):.6e} min_s={times[0]:.6e} max_s={times[-1]:.6e}"
+def stats(timing):
+    """The fields of a timed line from timed()'s (sorted times, load fields)."""
+    times, load = timing
+    return f"runs={len(times)} median_s={np.median(times):.6e} min_s={times[0]:.6e} max_s={times[-1]:.6e} {load}"
 
 
 def is_lateral(shape):

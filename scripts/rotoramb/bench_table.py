@@ -1,10 +1,19 @@
 """The table of scripts/bench: reads the raw lines the benches wrote into out/bench/ (ours.txt from
 rotor-model/benches/ross_cases.rs, ross.txt from bench_ross.py, fmu.txt from
-tests/benches/fmu_suite.rs, fmpy.txt from bench_fmpy.py, profile.txt from bench_profile.py), prints one markdown table with a header
-(machine, versions, date) and the checks, writes it to out/bench/table.md, and exits non-zero when
-a check fails (natural frequencies against ROSS, linear response amplitudes against ROSS).
+tests/benches/fmu_suite.rs, fmpy.txt from bench_fmpy.py, profile.txt from bench_profile.py), prints
+one markdown table with a header (machine, versions, date, the machine's load over the run) and
+the checks, writes it to out/bench/table.md, and exits non-zero when a check fails (natural
+frequencies against ROSS, linear response amplitudes against ROSS).
 
-    python3 scripts/rotoramb/bench_table.py <out dir> <machine> <ours version> <ROSS note> <date> <FMPy version>
+Each row: the median, the spread of the runs (fastest to slowest), the instruction count
+(callgrind, bench_profile.py), the reference and ratio, the target, and what the rest of the
+machine did while the row was timed (other processes' CPU time in cores, the stolen share of the
+CPU time, the load average: machine_load.py, tests/src/load.rs). A row measured while other
+processes used more than BUSY_CORES of a core, or with more than BUSY_STEAL_PCT % stolen, is
+marked busy, and the table ends with a warning naming them: their times are depressed, their
+instruction counts are not.
+
+    python3 scripts/rotoramb/bench_table.py <out dir> <machine> <ours version> <ROSS note> <date> <FMPy version> <load note>
 """
 
 from __future__ import annotations
@@ -32,6 +41,8 @@ TOLERANCES = {  # (amplitude relative, phase rad) per (our run, ROSS path)
     ("default", "steady_full"): (1.5e-2, 1.5e-2),
     ("default", "default"): (1.5e-2, 1.5e-2),
 }
+BUSY_CORES = 0.1
+BUSY_STEAL_PCT = 2.0
 TARGETS = {"modal": 20.0, "campbell": 20.0, "linear": 20.0, "test-stand": 50.0, "rsm": 10.0, "fmpy": 3.0}
 # Issue 4's targets with the averaged amplifier.
 AVERAGED_TARGETS = {"test-stand": 100.0, "rsm": 20.0}
@@ -65,23 +76,58 @@ def met(ok: bool) -> str:
     return "met" if ok else "**not met**"
 
 
+def busy(r: dict | None) -> bool:
+    """Whether other processes or the hypervisor took a noticeable share while row `r` ran."""
+    if not r or "others" not in r:
+        return False
+    others, steal = float(r["others"]), float(r["steal"])
+    return (others == others and others > BUSY_CORES) or (steal == steal and steal > BUSY_STEAL_PCT)
+
+
+def machine_note(*rows: dict | None) -> str:
+    """The load fields of the rows (ours first, then the reference's), busy ones marked."""
+    out = []
+    for r in rows:
+        if r and "others" in r:
+            note = f"others {float(r['others']):.2f} cores, steal {float(r['steal']):.1f}%, load {r['load1']}"
+            out.append(f"**busy**: {note}" if busy(r) else note)
+    return "; ".join(out)
+
+
+def kilo(instructions) -> str:
+    v = float(instructions)
+    return f"{v / 1e3:.1f}k" if v < 1e6 else f"{v / 1e6:.2f}M"
+
+
+def spread_s(r: dict) -> str:
+    return f"{ms(r['min_s'])} - {ms(r['max_s'])}" if "min_s" in r else ""
+
+
+def spread_rtf(r: dict) -> str:
+    return f"{float(r['min_rtf']):.1f}x - {float(r['max_rtf']):.1f}x" if "min_rtf" in r else ""
+
+
 class Table:
-    """Rows of | group | figure | ours | reference | ratio | target |."""
+    """Rows of | group | figure | ours | spread | instructions | reference | ratio | target | machine |."""
 
     def __init__(self):
         self.rows: list[str] = []
         self.notes: list[str] = []
         self.failed = False
+        self.busy: list[str] = []
 
-    def row(self, group, figure, ours, reference="", ratio="", target=""):
-        self.rows.append(f"| {group} | {figure} | {ours} | {reference} | {ratio} | {target} |")
+    def row(self, group, figure, ours, reference="", ratio="", target="", spread="", instructions="", load=(), busy_rows=()):
+        self.rows.append(f"| {group} | {figure} | {ours} | {spread} | {instructions} | {reference} | {ratio} | {target} | {machine_note(*load)} |")
+        if any(busy(r) for r in list(load) + list(busy_rows)):
+            self.busy.append(f"{group}: {figure}")
 
     def lines(self) -> list[str]:
-        head = ["| group | figure | ours | reference | ratio | target |", "|---|---|---:|---:|---:|---|"]
+        head = ["| group | figure | ours (median) | spread of the runs | instructions (callgrind) | reference | ratio | target | the machine meanwhile |",
+                "|---|---|---:|---:|---:|---:|---:|---|---|"]
         return head + self.rows
 
 
-def ross_rows(table: Table, ours, ross) -> None:
+def ross_rows(table: Table, ours, ross, profile) -> None:
     for k, o in ours:
         if k == "modal":
             r = find(ross, "modal", case=o["case"])
@@ -94,12 +140,15 @@ def ross_rows(table: Table, ours, ross) -> None:
             group = "campbell"
         else:
             continue
+        key = o["case"] if k == "modal" else f"campbell{o['speeds']}"
+        p = find(profile, "profile", case=key)
+        ir = kilo(p["ir"]) if p else ""
         if r:
             ratio = float(r["median_s"]) / float(o["median_s"])
-            table.row(group, figure, ms(o["median_s"]), f"ROSS {ms(r['median_s'])}", f"{ratio:.0f}x",
-                      f">= 20x: {met(ratio >= TARGETS[group])}")
+            table.row(group, figure, ms(o["median_s"]), f"ROSS {ms(r['median_s'])} ({spread_s(r)})", f"{ratio:.0f}x",
+                      f">= 20x: {met(ratio >= TARGETS[group])}", spread_s(o), ir, (o, r))
         else:
-            table.row(group, figure, ms(o["median_s"]), "ROSS n/a")
+            table.row(group, figure, ms(o["median_s"]), "ROSS n/a", spread=spread_s(o), instructions=ir, load=(o,))
 
 
 def frequency_check(table: Table, ours, ross) -> list[str]:
@@ -129,7 +178,7 @@ def angle(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def linear_rows(table: Table, fmu, ross) -> list[str]:
+def linear_rows(table: Table, fmu, ross, profile) -> list[str]:
     o = find(fmu, "linear")
     if not o:
         return []
@@ -137,13 +186,16 @@ def linear_rows(table: Table, fmu, ross) -> list[str]:
     timed = {p: r for p, r in paths.items() if "median_s" in r}
     fastest = min(timed.values(), key=lambda r: float(r["median_s"]), default=None)
     label = {"default": "run_time_response default (lsim, full model)", "pseudomodal": "run_time_response Newmark + pseudo-modal"}
+    p = find(profile, "profile", case=o["case"])
+    ir = f"{kilo(p['ir_per_step'])} per step" if p else ""
     for path, r in timed.items():
         ratio = float(r["median_s"]) / float(o["median_s"])
         target = f">= 20x (fastest ROSS path): {met(ratio >= TARGETS['linear'])}" if r is fastest else ""
         table.row("linear", f"unbalance response 1 s at 10 kHz, friswell48, rotor FMU (fmi2, K={o['modes']}) vs {label[path]} ({r['modes']} modes)",
-                  ms(o["median_s"]), f"ROSS {ms(r['median_s'])}", f"{ratio:.0f}x", target)
+                  ms(o["median_s"]), f"ROSS {ms(r['median_s'])} ({spread_s(r)})", f"{ratio:.0f}x", target, spread_s(o), ir, (o, r))
     if not timed:
-        table.row("linear", f"unbalance response 1 s at 10 kHz, friswell48, rotor FMU (fmi2, K={o['modes']})", ms(o["median_s"]), "ROSS n/a")
+        table.row("linear", f"unbalance response 1 s at 10 kHz, friswell48, rotor FMU (fmi2, K={o['modes']})", ms(o["median_s"]), "ROSS n/a",
+                  spread=spread_s(o), instructions=ir, load=(o,))
     runs = {"default": o}
     fine = find(fmu, "linear_fine")
     if fine:
@@ -166,30 +218,36 @@ def linear_rows(table: Table, fmu, ross) -> list[str]:
     return out
 
 
-def cosim_rows(table: Table, fmu, fmpy) -> None:
+def cosim_rows(table: Table, fmu, fmpy, profile) -> None:
+    def ir(case, master="rust", amplifier="switching"):
+        p = find(profile, "profile", case=case, master=master, amplifier=amplifier)
+        return f"{kilo(p['ir_per_step'])} per step" if p else ""
+
+    def rate(o):
+        return f"{float(o['median_rtf']):.1f}x real time, {float(o['us_per_step']):.2f} us/step"
+
     for o in every(fmu, "cosim", group="fmu", amplifier="averaged"):
-        rtf, step, name = float(o["median_rtf"]), float(o["us_per_step"]), o["case"]
+        name = o["case"]
         target = AVERAGED_TARGETS.get(name)
         table.row("fmu", f"{name}, averaged amplifiers (K={o['modes']}, {o['radial']} radial AMB, retainers), Rust master (fmi crate)",
-                  f"{rtf:.1f}x real time, {step:.2f} us/step", "", "",
-                  f">= {target:g}x: {met(rtf >= target)}" if target else "")
+                  rate(o), "", "", f">= {target:g}x: {met(float(o['median_rtf']) >= target)}" if target else "",
+                  spread_rtf(o), ir(name, amplifier="averaged"), (o,))
     for o in every(fmu, "cosim", group="fmu", amplifier="switching"):
-        rtf, step = float(o["median_rtf"]), float(o["us_per_step"])
-        name = o["case"]
+        step, name = float(o["us_per_step"]), o["case"]
         target = TARGETS.get(name)
         table.row("fmu", f"{name}, full fidelity (K={o['modes']}, {o['radial']} radial AMB, switching amplifiers, retainers), Rust master (fmi crate)",
-                  f"{rtf:.1f}x real time, {step:.2f} us/step", "", "",
-                  f">= {target:g}x: {met(rtf >= target)}" if target else "")
+                  rate(o), "", "", f">= {target:g}x: {met(float(o['median_rtf']) >= target)}" if target else "",
+                  spread_rtf(o), ir(name), (o,))
         for f in every(fmpy, "cosim", case=name):
             ratio = float(f["us_per_step"]) / step
-            table.row("fmu", f"{name}, the same through FMPy ({f['master']})", f"{float(f['median_rtf']):.1f}x real time, {float(f['us_per_step']):.2f} us/step",
-                      "Rust master", f"{ratio:.1f}x slower", f"<= 3x: {met(ratio <= TARGETS['fmpy'])}")
+            table.row("fmu", f"{name}, the same through FMPy ({f['master']})", rate(f), "Rust master", f"{ratio:.1f}x slower",
+                      f"<= 3x: {met(ratio <= TARGETS['fmpy'])}", spread_rtf(f), ir(name, f["master"]), (f,), busy_rows=(o,))
     for o in every(fmu, "cosim", group="scaling"):
-        table.row("scaling", f"{o['case']}: K={o['modes']}, {o['radial']} radial AMB, Rust master",
-                  f"{float(o['median_rtf']):.1f}x real time, {float(o['us_per_step']):.2f} us/step")
+        table.row("scaling", f"{o['case']}: K={o['modes']}, {o['radial']} radial AMB, Rust master", rate(o),
+                  spread=spread_rtf(o), instructions=ir(o["case"]), load=(o,))
 
 
-def overhead_rows(table: Table, fmu, fmpy) -> None:
+def overhead_rows(table: Table, fmu, fmpy, profile) -> None:
     calls = {"pair_step": "both doSteps + get/set of one communication step", "exchange": "get/set of one communication step",
              "amb_step": "controller doStep", "rotor_step": "rotor doStep (the remainder)"}
     cases = []
@@ -197,11 +255,19 @@ def overhead_rows(table: Table, fmu, fmpy) -> None:
         if r.get("call") and r["case"] not in cases:
             cases.append(r["case"])
     for case in cases:
+        p = find(profile, "profile", case=case, master="rust", amplifier="switching")
+        counts = {}
+        if p and case == "minimal":  # profiled as the overhead rows run it (the fmu cases: at the rated speed)
+            counts["pair_step"] = kilo(p["ir_per_step"])
+        if p:
+            counts["exchange"] = kilo(p["exchange"])
         for call, what in calls.items():
             o = find(fmu, "overhead", case=case, call=call)
             rust = f"Rust {float(o['ns_per_call']) / 1e3:.3f} us" if o else "Rust n/a"
-            masters = [f"{f['master']} {float(f['ns_per_call']) / 1e3:.2f} us" for f in every(fmpy, "overhead", case=case, call=call)]
-            table.row("overhead", f"{case}: {what}", rust, ", ".join(masters))
+            others = every(fmpy, "overhead", case=case, call=call)
+            masters = [f"{f['master']} {float(f['ns_per_call']) / 1e3:.2f} us" for f in others]
+            table.row("overhead", f"{case}: {what}", rust, ", ".join(masters), instructions=counts.get(call, ""),
+                      load=(o, *others[:1]) if call == "pair_step" else (), busy_rows=(o, *others))
 
 
 def memory_rows(table: Table, fmu) -> None:
@@ -213,27 +279,35 @@ def memory_rows(table: Table, fmu) -> None:
 
 def profile_rows(table: Table, profile) -> None:
     for _, p in profile:
+        if p.get("master") != "rust" or "top" not in p:
+            continue
         parts = f"doSteps of both FMUs {float(p['do_steps']) / 1e3:.1f}k, get/set {float(p['exchange']) / 1e3:.1f}k"
         top = ", ".join(f"{f} {pct}%" for f, pct in (t.rsplit(":", 1) for t in p["top"].split(";")))
-        table.row("profile", f"{p['case']}: instructions per communication step (callgrind, {p['steps']} steps)",
-                  f"{float(p['ir_per_step']) / 1e3:.1f}k ({parts})", f"top: {top}")
+        table.row("profile", f"{p['case']}, {p['amplifier']} amplifiers: instructions per communication step ({p['steps']} steps)",
+                  f"{parts}", f"top: {top}", instructions=kilo(p["ir_per_step"]))
 
 
 def main(argv: list[str]) -> int:
-    out, machine, version, ross_note, date, fmpy_version = argv
+    out, machine, version, ross_note, date, fmpy_version, load_note = argv
     out = Path(out)
     ours, ross, fmu, fmpy, profile = (parse(out / n) for n in ("ours.txt", "ross.txt", "fmu.txt", "fmpy.txt", "profile.txt"))
     ross_version = next((f"ROSS {r['ross']} (numpy {r['numpy']}, Python {r['python']})" for k, r in ross if k == "version"), None)
     lines = [f"machine: {machine}", f"ours:    {version}", f"ROSS:    {ross_version or ross_note}",
-             f"FMPy:    {fmpy_version}", f"date:    {date}", ""]
+             f"FMPy:    {fmpy_version}", f"date:    {date}", f"load:    {load_note}", ""]
     table = Table()
-    ross_rows(table, ours, ross)
-    linear = linear_rows(table, fmu, ross)
-    cosim_rows(table, fmu, fmpy)
-    overhead_rows(table, fmu, fmpy)
+    ross_rows(table, ours, ross, profile)
+    linear = linear_rows(table, fmu, ross, profile)
+    cosim_rows(table, fmu, fmpy, profile)
+    overhead_rows(table, fmu, fmpy, profile)
     memory_rows(table, fmu)
     profile_rows(table, profile)
     lines += table.lines()
+    if table.busy:
+        warning = (f"WARNING: {len(table.busy)} rows were timed while the machine was busy (other processes above {BUSY_CORES:g} "
+                   f"of a core, or more than {BUSY_STEAL_PCT:g}% of the CPU time stolen): their times are depressed, their "
+                   "instruction counts are not. Re-run them on an idle machine: " + "; ".join(table.busy))
+        lines += ["", warning]
+        print(warning, file=sys.stderr)
     camp = [o for k, o in ours if k == "campbell"]
     if camp:
         lines += ["", "Campbell rows include ModalModel::build; the diagram alone from a built model: "

@@ -6,16 +6,21 @@
 //! ```text
 //! linear case=<c> runs=<n> median_s=<t> min_s=<t> max_s=<t> loop_median_s=<t> amp_disk1_y=<m> phase_disk1_y=<rad> ...
 //! linear_fine case=<c> max_step=<s> amp_disk1_y=<m> ...   (untimed, a 1e-5 s internal step: the accuracy check)
-//! cosim case=<c> group=<g> amplifier=<switching|averaged> modes=<K> radial=<n> seconds=<s> runs=<n> median_rtf=<x> us_per_step=<t> touchdowns=<n>
+//! cosim case=<c> group=<g> amplifier=<switching|averaged> modes=<K> radial=<n> seconds=<s> runs=<n> median_rtf=<x> min_rtf=<x> max_rtf=<x> us_per_step=<t> touchdowns=<n>
 //! overhead case=<c> call=<pair_step|exchange|amb_step|rotor_step> runs=<n> ns_per_call=<t>
 //! memory case=<c> baseline_kib=<n> first_pair_kib=<n> peak_kib=<n> second_pair_kib=<n>
 //! ```
 //!
+//! Each timed line ends with `others=<cores> steal=<%> load1=<x>`: what the rest of the machine
+//! did while it was measured (`integration_tests::load`).
+//!
 //! `cargo bench -p integration-tests --bench fmu_suite -- [group or case ...]` (groups: linear,
-//! fmu, scaling, overhead, memory). Each figure is the median of at least five runs after a warm-up.
+//! fmu, scaling, overhead, memory). Each figure is the median of at least five runs after a
+//! warm-up; the co-simulation rows run for at least two seconds of wall time.
 
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::Causality;
+use integration_tests::load::Load;
 use integration_tests::{root, Fmu};
 use rotor_model::response::harmonic;
 use std::hint::black_box;
@@ -171,34 +176,46 @@ fn touchdowns(pair: &mut Pair, rotor: &Fmu) -> i64 {
     counts.iter().map(|&c| c as i64).sum()
 }
 
-/// Real-time factor of the coupled FMUs over `seconds` from a fresh start (median of RUNS after a warm-up).
+/// Wall time over which a co-simulation row repeats its runs (at least RUNS of them), so that
+/// the load beside it is measured over enough clock ticks.
+const ROW_WALL_S: f64 = 2.0;
+
+/// Real-time factor of the coupled FMUs over `seconds` from a fresh start: the median, the
+/// fastest and the slowest of the timed runs after a warm-up (at least RUNS, for ROW_WALL_S).
 fn cosim_row(case: &Case, seconds: f64, averaged: bool) {
     let (rotor, amb) = (Fmu::load(&case.rotor), Fmu::load(&case.amb));
     let n = (seconds / H).round() as usize;
     let mut walls = Vec::new();
     let mut count = 0;
-    for run in 0..=RUNS {
+    let mut warm = Pair::new(&rotor, &amb, &at_rated_speed(case, averaged));
+    for _ in 0..n / 5 {
+        warm.step();
+    }
+    let load = Load::now();
+    let row = Instant::now();
+    while walls.len() < RUNS || (row.elapsed().as_secs_f64() < ROW_WALL_S && walls.len() < 200) {
         let mut pair = Pair::new(&rotor, &amb, &at_rated_speed(case, averaged));
-        let steps = if run == 0 { n / 5 } else { n };
         let t = Instant::now();
-        for _ in 0..steps {
+        for _ in 0..n {
             pair.step();
         }
-        if run > 0 {
-            walls.push(t.elapsed().as_secs_f64());
-            count = touchdowns(&mut pair, &rotor);
-        }
+        walls.push(t.elapsed().as_secs_f64());
+        count = touchdowns(&mut pair, &rotor);
     }
+    let runs = walls.len();
     let wall = median(&mut walls);
     println!(
-        "cosim case={} group={} amplifier={} modes={} radial={} seconds={seconds} runs={RUNS} median_rtf={:.4} us_per_step={:.4} touchdowns={count}",
+        "cosim case={} group={} amplifier={} modes={} radial={} seconds={seconds} runs={runs} median_rtf={:.4} min_rtf={:.4} max_rtf={:.4} us_per_step={:.4} touchdowns={count} {}",
         case.name,
         case.group,
         if averaged { "averaged" } else { "switching" },
         case.modes,
         case.radial,
         seconds / wall,
-        wall / n as f64 * 1e6
+        seconds / walls[runs - 1],
+        seconds / walls[0],
+        wall / n as f64 * 1e6,
+        load.fields()
     );
 }
 
@@ -232,14 +249,16 @@ fn overhead_rows(case: &Case, settings: impl Fn(&Fmu) -> Settings) {
     let (rotor, amb) = (Fmu::load(&case.rotor), Fmu::load(&case.amb));
     let calls = 20_000;
     let mut pair = Pair::new(&rotor, &amb, &settings(&rotor));
+    let load = Load::now();
     let step = per_call(calls, || pair.step());
     let exchange = per_call(calls, || pair.exchange());
     let amb_step = per_call(calls, || {
         pair.step_amb();
         pair.steps += 1;
     });
+    let load = load.fields();
     for (call, ns) in [("pair_step", step), ("exchange", exchange), ("amb_step", amb_step), ("rotor_step", step - exchange - amb_step)] {
-        println!("overhead case={} call={call} runs={RUNS} calls={calls} ns_per_call={ns:.1}", case.name);
+        println!("overhead case={} call={call} runs={RUNS} calls={calls} ns_per_call={ns:.1} {load}", case.name);
     }
 }
 
@@ -296,16 +315,18 @@ fn linear_amplitudes(record: &[f64]) -> String {
 fn linear_row(case: &Case) {
     let rotor = Fmu::load(&case.rotor);
     let (_, _, record) = linear_run(&rotor, None);
+    let load = Load::now();
     let (mut totals, mut loops): (Vec<f64>, Vec<f64>) = (0..RUNS).map(|_| linear_run(&rotor, None)).map(|(a, b, _)| (a, b)).unzip();
     let loop_median = median(&mut loops);
     let total = median(&mut totals);
     println!(
-        "linear case={} modes={} runs={RUNS} median_s={total:.6e} min_s={:.6e} max_s={:.6e} loop_median_s={loop_median:.6e} {}",
+        "linear case={} modes={} runs={RUNS} median_s={total:.6e} min_s={:.6e} max_s={:.6e} loop_median_s={loop_median:.6e} {} {}",
         case.name,
         case.modes,
         totals[0],
         totals[RUNS - 1],
-        linear_amplitudes(&record)
+        linear_amplitudes(&record),
+        load.fields()
     );
     let (_, _, fine) = linear_run(&rotor, Some(LINEAR_FINE_STEP));
     println!("linear_fine case={} modes={} max_step={LINEAR_FINE_STEP:e} {}", case.name, case.modes, linear_amplitudes(&fine));

@@ -2,6 +2,8 @@
 //! machines, and drive an FMI 2.0 Co-Simulation instance through the `fmi` crate (rust-fmi) the
 //! way an independent master does.
 
+pub mod load;
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -237,5 +239,32 @@ pub fn assert_bits_eq(a: &[f64], b: &[f64], what: &str) {
     assert_eq!(a.len(), b.len(), "{what}: lengths differ");
     if let Some(i) = a.iter().zip(b).position(|(x, y)| x.to_bits() != y.to_bits()) {
         panic!("{what}: first difference at {i}: {} vs {}", a[i], b[i]);
+    }
+}
+
+/// The load readings of `load` from hand-made /proc texts.
+#[cfg(test)]
+mod load_tests {
+    use crate::load::Load;
+
+    fn self_stat(utime: u64, stime: u64) -> String {
+        format!("4242 (fmu suite) R 1 4242 4242 0 -1 4194304 100 0 0 0 {utime} {stime} 0 0 20 0 1 0 100 1000 100")
+    }
+
+    const CPUS: &str = "cpu0 1 0 0 0 0 0 0 0 0 0\ncpu1 1 0 0 0 0 0 0 0 0 0\n";
+
+    #[test]
+    fn others_and_steal_from_two_readings() {
+        // Over 200 ticks of 2 CPUs (1 s): 60 user, 10 nice, 20 system, 95 idle, 5 iowait, 10 steal.
+        // Busy without steal 90, of which this process 50: the others 40 ticks = 0.4 of a core.
+        let a = Load::parse(&format!("cpu  1000 100 500 8000 50 0 0 30 0 0\n{CPUS}"), &self_stat(300, 20));
+        let b = Load::parse(&format!("cpu  1060 110 520 8095 55 0 0 40 0 0\n{CPUS}"), &self_stat(340, 30));
+        assert_eq!(a.fields_to(&b, "1.25"), "others=0.40 steal=5.0 load1=1.25");
+    }
+
+    #[test]
+    fn unreadable_proc_gives_nan() {
+        let a = Load::parse("", "");
+        assert_eq!(a.fields_to(&a, "nan"), "others=nan steal=nan load1=nan");
     }
 }
