@@ -2,7 +2,8 @@
 rotor-model/benches/ross_cases.rs, ross.txt from bench_ross.py, fmu.txt from
 tests/benches/fmu_suite.rs, fmpy.txt from bench_fmpy.py, profile.txt from bench_profile.py), prints
 one markdown table with a header (machine, versions, date, the machine's load over the run) and
-the checks, writes it to out/bench/table.md, and exits non-zero when a check fails (natural
+the checks, writes it to out/bench/table.md (and the README's speed table, whichever of its rows
+were measured, to out/bench/readme.md), and exits non-zero when a check fails (natural
 frequencies against ROSS, linear response amplitudes against ROSS).
 
 Each row: the median, the spread of the runs (fastest to slowest), the instruction count
@@ -287,6 +288,68 @@ def profile_rows(table: Table, profile) -> None:
                   f"{parts}", f"top: {top}", instructions=kilo(p["ir_per_step"]))
 
 
+def readme_table(ours, ross, fmu, fmpy, profile) -> list[str]:
+    """The README's speed table (`scripts/bench readme` measures its rows): one figure per row with
+    its spread, its instruction count, the peer and the target; a row timed on a busy machine is
+    marked. Rows whose figures were not measured in this run are left out."""
+    out = ["| what | ours: median (spread of the runs) | instructions | against | target |", "|---|---|---|---|---|"]
+
+    def count(case, master="rust", amplifier="switching", key="ir_per_step"):
+        p = find(profile, "profile", case=case, master=master, amplifier=amplifier)
+        return kilo(p[key]) if p and key in p else "n/a"
+
+    def mark(*rows):
+        return " (**busy machine**)" if any(busy(r) for r in rows) else ""
+
+    cosim = {"test-stand": "test stand", "rsm": "RSM"}
+    for name, label in cosim.items():
+        for amplifier, targets in (("switching", TARGETS), ("averaged", AVERAGED_TARGETS)):
+            o = find(fmu, "cosim", group="fmu", case=name, amplifier=amplifier)
+            if not o:
+                continue
+            rtf = float(o["median_rtf"])
+            out.append(f"| {label} at 3600 rpm, {amplifier} amplifiers: both FMUs through fmi2 from a Rust master, 10 kHz | "
+                       f"{rtf:.1f}x real time ({spread_rtf(o)}){mark(o)} | {count(name, amplifier=amplifier)} per step | | "
+                       f">= {targets[name]:g}x: {met(rtf >= targets[name])} |")
+    o = find(fmu, "cosim", group="fmu", case="test-stand", amplifier="switching")
+    masters = {f["master"]: f for f in every(fmpy, "cosim", case="test-stand")}
+    if o and masters:
+        step, ir = float(o["us_per_step"]), find(profile, "profile", case="test-stand", master="rust", amplifier="switching")
+        figures, counts, ratios, ok = [], [], [], True
+        for m, label in (("fmpy-arrays", "low-level calls on arrays"), ("fmpy", "getReal/setReal on lists")):
+            f = masters.get(m)
+            if not f:
+                continue
+            ratio = float(f["us_per_step"]) / step
+            ok &= ratio <= TARGETS["fmpy"]
+            figures.append(f"{label} {float(f['median_rtf']):.1f}x ({spread_rtf(f)}){mark(f, o)}")
+            p = find(profile, "profile", case="test-stand", master=m)
+            counts.append(f"{kilo(p['ir_per_step'])}" if p else "n/a")
+            by_count = f", {float(p['ir_per_step']) / float(ir['ir_per_step']):.1f}x the instructions" if p and ir else ""
+            ratios.append(f"{ratio:.1f}x slower{by_count}")
+        out.append(f"| test stand, switching amplifiers, through FMPy | {'; '.join(figures)} | {' / '.join(counts)} per step | "
+                   f"the Rust master: {' / '.join(ratios)} | <= 3x: {met(ok)} |")
+    for kind, case, what, key in (("modal", {"case": "friswell48"}, "modal basis, Friswell 5.9.1 with 48 elements (K = 14)", "friswell48"),
+                                  ("campbell", {"case": "friswell6", "speeds": "100"}, "Campbell diagram, 100 speeds (modal basis included)", "campbell100")):
+        o, r = find(ours, kind, **case), find(ross, kind, **case)
+        if not o:
+            continue
+        p = find(profile, "profile", case=key)
+        peer = f"ROSS `run_{kind}` {ms(r['median_s'])} ({spread_s(r)}){mark(r)}: {float(r['median_s']) / float(o['median_s']):.0f}x slower" if r else "ROSS n/a"
+        target = f">= 20x: {met(float(r['median_s']) / float(o['median_s']) >= TARGETS[kind])}" if r else ""
+        out.append(f"| {what} | {ms(o['median_s'])} ({spread_s(o)}){mark(o)} | {kilo(p['ir']) if p else 'n/a'} | {peer} | {target} |")
+    o = find(fmu, "linear")
+    if o:
+        paths = {r["path"]: r for r in every(ross, "linear") if "median_s" in r}
+        peers = [f"ROSS {label} {ms(paths[k]['median_s'])}{mark(paths[k])}: {float(paths[k]['median_s']) / float(o['median_s']):.0f}x slower"
+                 for k, label in (("pseudomodal", "Newmark, pseudo-modal"), ("default", "lsim")) if k in paths]
+        fastest = min((float(r["median_s"]) for r in paths.values()), default=None)
+        target = f">= 20x: {met(fastest / float(o['median_s']) >= TARGETS['linear'])}" if fastest else ""
+        out.append(f"| linear unbalance response, 1 s at 10 kHz, the rotor FMU through fmi2 (instantiation included) | "
+                   f"{ms(o['median_s'])} ({spread_s(o)}){mark(o)} | {count(o['case'])} per step | {'; '.join(peers) or 'ROSS n/a'} | {target} |")
+    return out
+
+
 def main(argv: list[str]) -> int:
     out, machine, version, ross_note, date, fmpy_version, load_note = argv
     out = Path(out)
@@ -316,6 +379,8 @@ def main(argv: list[str]) -> int:
     text = "\n".join(lines) + "\n"
     print(text, end="")
     (out / "table.md").write_text(text)
+    readme = readme_table(ours, ross, fmu, fmpy, profile)
+    (out / "readme.md").write_text(f"{date}, {machine}, {version}; {load_note}\n\n" + "\n".join(readme) + "\n")
     return 1 if table.failed else 0
 
 

@@ -6,7 +6,7 @@
   this process's own ticks follow its CPU clock;
 - the table (rotoramb/bench_table.py) from raw lines written here: each row carries its spread,
   its instruction count and its load, a row measured on a busy machine is marked and named in the
-  closing warning, an idle one is not.
+  closing warning, an idle one is not; the README's speed table has the same figures.
 """
 
 import os
@@ -107,3 +107,11 @@ def test_table_shows_spread_instructions_and_load_and_warns_about_busy_rows(tmp_
     assert warning.startswith("WARNING: 1 rows were timed while the machine was busy")
     assert "test-stand, averaged amplifiers" in warning and "full fidelity" not in warning
     assert "WARNING: 1 rows" in capsys.readouterr().err
+    # The README's speed table: the rows measured here, the busy one marked.
+    readme = (tmp_path / "readme.md").read_text().splitlines()
+    assert readme[0] == "2026-12-21 15:00 UTC, 2 cores, AMD EPYC, rotor-model 0.1.0; load average 0.3 at the start"
+    rows = [r for r in readme if r.startswith("| test stand")]
+    assert len(rows) == 3
+    assert "80.0x real time (70.0x - 85.0x) | 16.2k per step | | >= 50x: met |" in rows[0]
+    assert "50.0x real time (31.5x - 88.0x) (**busy machine**) | 12.0k per step | | >= 100x: **not met** |" in rows[1]
+    assert "low-level calls on arrays 15.0x (14.0x - 16.0x)" in rows[2] and "5.3x slower, 3.8x the instructions" in rows[2]
