@@ -23,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -181,6 +182,34 @@ def test_killed_then_interrupted_campaign_resumes_to_the_same_table(campaign, tm
     assert len(run_ins) == 1  # the run-in computed once over the three runs
     resumed = pd.read_parquet(out / "signatures.parquet")
     pd.testing.assert_frame_equal(resumed, reference, check_exact=True)
+
+
+def test_the_pause_ends_on_a_signal_another_thread_takes():
+    """The kernel may hand a process-directed SIGINT to any thread (Dask's event loop runs in one):
+    the paused client must still be interrupted. Here the signal goes to a helper thread, sent
+    once the main thread is blocked in the pause's select; if the pause did not end, the helper
+    interrupts the main thread itself after 10 s and the test fails."""
+    from rotoramb.campaign import runner
+
+    main = threading.main_thread()
+    ended, fallback = threading.Event(), []
+
+    def deliver():
+        syscall = Path(f"/proc/self/task/{main.native_id}/syscall")
+        while syscall.read_text().split()[0] not in ("23", "270"):  # blocked in select / pselect6
+            time.sleep(0.001)
+        signal.pthread_kill(threading.get_ident(), signal.SIGINT)  # to this thread, not the main one
+        if not ended.wait(10):
+            fallback.append(True)
+            signal.pthread_kill(main.ident, signal.SIGINT)
+
+    helper = threading.Thread(target=deliver, daemon=True)
+    helper.start()
+    with pytest.raises(KeyboardInterrupt):
+        runner._wait_for_a_signal()
+    ended.set()
+    helper.join()
+    assert not fallback, "the pause ended only on a signal to the main thread"
 
 
 def _chromium() -> str:

@@ -230,8 +230,7 @@ class _Session:
 
             wait(self.dying)  # its worker killed itself and Dask ran it again elsewhere
         print(f"campaign: paused after {self.recorded} cases (testing aid)", file=sys.stderr, flush=True)
-        while True:
-            time.sleep(3600)  # a signal ends the sleep and raises here
+        _wait_for_a_signal()
 
 
 def _error_text(fut) -> str:
@@ -252,6 +251,27 @@ def _error_text(fut) -> str:
 
 def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt
+
+
+def _wait_for_a_signal() -> None:
+    """Blocks the main thread until a signal's Python handler raises (KeyboardInterrupt for
+    SIGINT, _raise_interrupt for SIGTERM). The kernel may deliver a process-directed signal to any
+    thread (Dask's event loop runs in one), and then a main thread asleep in a system call is not
+    woken: so it waits on the signal wakeup fd, to which CPython's C-level handler writes whichever
+    thread it runs in."""
+    import select
+
+    r, w = os.pipe()
+    os.set_blocking(w, False)
+    previous = signal.set_wakeup_fd(w)
+    try:
+        while True:
+            select.select([r], [], [])
+            os.read(r, 512)  # the handler runs at the next bytecode and raises
+    finally:
+        signal.set_wakeup_fd(previous)
+        os.close(r)
+        os.close(w)
 
 
 class _cluster:
