@@ -77,7 +77,7 @@ def profile(binary: str, case: str, steps: int, averaged: bool = False) -> str:
     parts = {"exchange": inclusive.get(EXCHANGE, 0), "do_steps": inclusive.get(DO_STEP, 0)}
     top = sorted(exclusive.items(), key=lambda kv: -kv[1])
     (OUT / f"profile-{tag}.txt").write_text(
-        f"callgrind, {steps} communication steps of {case} ({amplifier} amplifiers), collected inside fmi2DoStep/GetReal/SetReal: {total} instructions\n"
+        f"callgrind, {steps} communication steps of {case}{' with averaged amplifiers' if averaged else ''}, collected inside fmi2DoStep/GetReal/SetReal: {total} instructions\n"
         + "".join(f"{c:>14,} {100 * c / total:5.1f}%  {f}\n" for f, c in top[:25]))
     shown = ";".join(f"{short(f)}:{100 * c / total:.1f}" for f, c in top[:5])
     fields = " ".join(f"{k}={v / steps:.0f}" for k, v in parts.items())

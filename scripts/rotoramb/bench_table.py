@@ -284,7 +284,8 @@ def profile_rows(table: Table, profile) -> None:
             continue
         parts = f"doSteps of both FMUs {float(p['do_steps']) / 1e3:.1f}k, get/set {float(p['exchange']) / 1e3:.1f}k"
         top = ", ".join(f"{f} {pct}%" for f, pct in (t.rsplit(":", 1) for t in p["top"].split(";")))
-        table.row("profile", f"{p['case']}, {p['amplifier']} amplifiers: instructions per communication step ({p['steps']} steps)",
+        averaged = ", averaged amplifiers" if p["amplifier"] == "averaged" else ""
+        table.row("profile", f"{p['case']}{averaged}: instructions per communication step ({p['steps']} steps)",
                   f"{parts}", f"top: {top}", instructions=kilo(p["ir_per_step"]))
 
 
