@@ -133,11 +133,17 @@ def _campaign_cmd(spec: Path, out: Path, *extra: str) -> list[str]:
     return [sys.executable, str(CAMPAIGN), str(spec), "--out", str(out), "--workers", "2", "--no-progress", *extra]
 
 
+# Runs a command with SIGINT at its default disposition: a test suite started in the background of
+# a non-interactive shell inherits SIGINT ignored, and so would the campaign it starts.
+WITH_SIGINT = "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); os.execv(sys.argv[1], sys.argv[1:])"
+
+
 def _interrupt_when_paused(cmd: list[str]) -> tuple[int, str]:
-    """Runs the campaign in its own process group, waits until it says it is paused (it then
-    records nothing more), sends SIGINT to the group as Ctrl-C in a terminal does, and returns
-    (exit code, stderr). A watchdog kills the group after 300 s."""
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    """Runs the campaign in its own process group with SIGINT at its default, waits until it says
+    it is paused (it then records nothing more), sends SIGINT to the group as Ctrl-C in a terminal
+    does, and returns (exit code, stderr). A watchdog kills the group after 300 s."""
+    proc = subprocess.Popen([sys.executable, "-c", WITH_SIGINT, *cmd], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
     watchdog = threading.Timer(300, lambda: os.killpg(proc.pid, signal.SIGKILL))
     watchdog.start()
     try:
@@ -204,9 +210,15 @@ def test_the_pause_ends_on_a_signal_another_thread_takes():
             signal.pthread_kill(main.ident, signal.SIGINT)
 
     helper = threading.Thread(target=deliver, daemon=True)
-    helper.start()
-    with pytest.raises(KeyboardInterrupt):
-        runner._wait_for_a_signal()
+    # Python's own SIGINT handler, as a campaign started from a terminal has it (a suite started in
+    # the background of a non-interactive shell inherits SIGINT ignored).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        helper.start()
+        with pytest.raises(KeyboardInterrupt):
+            runner._wait_for_a_signal()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     ended.set()
     helper.join()
     assert not fallback, "the pause ended only on a signal to the main thread"
