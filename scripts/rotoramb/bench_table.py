@@ -280,7 +280,13 @@ def memory_rows(table: Table, fmu) -> None:
 
 def profile_rows(table: Table, profile) -> None:
     for _, p in profile:
-        if p.get("master") != "rust" or "top" not in p:
+        if "ir" in p:
+            table.row("profile", f"{p['case']}: instructions of one computation (callgrind, ross_cases --once)", "",
+                      instructions=kilo(p["ir"]))
+            continue
+        if p.get("master") != "rust":
+            table.row("profile", f"{p['case']} through FMPy ({p['master']}): instructions per communication step "
+                      f"({p['steps']} steps, the interpreter included)", "", instructions=kilo(p["ir_per_step"]))
             continue
         parts = f"doSteps of both FMUs {float(p['do_steps']) / 1e3:.1f}k, get/set {float(p['exchange']) / 1e3:.1f}k"
         top = ", ".join(f"{f} {pct}%" for f, pct in (t.rsplit(":", 1) for t in p["top"].split(";")))
