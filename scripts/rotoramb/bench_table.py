@@ -70,7 +70,8 @@ def every(rows, kind, **keys):
 
 
 def ms(seconds) -> str:
-    return f"{float(seconds) * 1e3:.3g} ms"
+    s = float(seconds)
+    return f"{s:.3g} s" if s >= 1.0 else f"{s * 1e3:.3g} ms"
 
 
 def met(ok: bool) -> str:
