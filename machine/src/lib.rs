@@ -7,7 +7,7 @@ pub mod units;
 mod validate;
 
 pub use schema::*;
-pub use validate::POSITION_TOLERANCE;
+pub use validate::{MAX_ELEMENTS, MAX_NAME_LENGTH, POSITION_TOLERANCE, SAMPLING_PERIOD_RANGE};
 
 /// The machine file's name in an FMU's resources/ folder, where both FMUs read it at instantiation.
 pub const RESOURCE_FILE: &str = "machine.toml";

@@ -52,13 +52,13 @@ fn every_mistake_has_its_own_clear_error() {
         ("friction out of range", mutate("friction = 0.15", "friction = -0.1"), &["retainer[0].friction", "between 0 and 2"]),
         ("axial stop beyond the magnet gap", mutate("lower_stop_clearance = \"0.25 mm\"", "lower_stop_clearance = \"0.6 mm\""), &["axial_amb[0].lower_stop_clearance", "smaller than the magnet gap"]),
         ("imbalance range reversed", mutate("from = \"290 mm\"\nto = \"410 mm\"", "from = \"410 mm\"\nto = \"290 mm\""), &["imbalance[0].to", "greater than from"]),
-        ("negative sampling period", mutate("T2 = \"100 us\"", "T2 = \"-100 us\""), &["controller.T2", "> 0"]),
+        ("negative sampling period", mutate("T2 = \"100 us\"", "T2 = \"-100 us\""), &["controller.T2", "> 0 from 1e-7 to 1 s"]),
         ("bad orientation", mutate("orientation = \"vertical\"", "orientation = \"diagonal\""), &["unknown variant `diagonal`", "vertical", "horizontal"]),
         ("bad name", mutate("name = \"test-stand\"", "name = \"test stand!\""), &["`name`", "letters, digits"]),
         ("TOML syntax error", mutate("modes = 8", "modes = = 8"), &["line"]),
         ("disk with mass and geometry", mutate("eccentricity = \"10 um\"", "mass = 2.0\neccentricity = \"10 um\""), &["disk[0].mass", "either geometry or mass"]),
         ("log decrement count", mutate("log_decrement = [0.02]", "log_decrement = [0.02, 0.03]"), &["inner_damping.log_decrement", "one per mode"]),
-        ("duplicate bearing names", mutate("name = \"upper\"", "name = \"lower\""), &["radial_amb.name", "\"lower\"", "unique"]),
+        ("duplicate bearing names", mutate("name = \"upper\"", "name = \"lower\""), &["radial_amb[1].name", "\"lower\"", "radial_amb[0].name has it"]),
         ("bearing name not an identifier", mutate("name = \"upper\"", "name = \"upper amb\""), &["radial_amb[1].name", "letters, digits and '_'"]),
         ("wrong type", mutate("elements = 2", "elements = \"two\""), &["invalid type", "elements"]),
         (
@@ -88,4 +88,42 @@ fn several_mistakes_are_reported_together() {
     let text = mutate("length = \"50 mm\"", "length = -0.05").replacen("friction = 0.15", "friction = 5", 1);
     let message = error_of(&text);
     assert!(message.contains("section[0].length") && message.contains("retainer[0].friction"), "{message}");
+}
+
+/// The one error of a machine file, which must name the field.
+fn sole_error(text: &str) -> String {
+    let message = error_of(text);
+    assert_eq!(message.lines().count(), 1, "one mistake, one error (no follow-on errors):\n{message}");
+    message
+}
+
+#[test]
+fn names_sizes_and_numbers_are_machine_file_errors() {
+    let retainers = mutate("name = \"upper_retainer\"", "name = \"lower_retainer\"");
+    let e = sole_error(&retainers);
+    assert!(e.contains("`retainer[1].name` = \"lower_retainer\"") && e.contains("retainer[0].name has it"), "{e}");
+    let e = sole_error(&mutate("outer_diameter = \"20 mm\"", "outer_diameter = 1e300"));
+    assert!(e.contains("`section[0].outer_diameter` = 1e300: allowed is a value > 0 and at most 10 m"), "{e}");
+    let long = "r".repeat(300);
+    let e = sole_error(&mutate("name = \"test-stand\"", &format!("name = \"{long}\"")));
+    assert!(e.contains("`name`") && e.contains("at most 64"), "{e}");
+    let e = sole_error(&mutate("elements = 2", "elements = 0"));
+    assert!(e.contains("`section[0].elements` = 0: allowed is 1 to 1000"), "{e}");
+    let e = sole_error(&mutate("length = \"50 mm\"", "length = nan"));
+    assert!(e.contains("`section[0].length` = NaN"), "{e}");
+    let e = sole_error(&mutate("gravity = 9.81", "gravity = 1e300"));
+    assert!(e.contains("`gravity` = 1e300: allowed is between 0 and 100"), "{e}");
+    let e = sole_error(&mutate("T2 = \"100 us\"", "T2 = 1e-300"));
+    assert!(e.contains("`controller.T2` = 1e-300"), "{e}");
+    let e = sole_error(&mutate("I0 = \"1 A\"", "I0 = 1e300"));
+    assert!(e.contains("greater than I0 (1e300)"), "{e}");
+    assert!(e.len() < 200, "no number spelled out in full: {e}");
+}
+
+#[test]
+fn the_element_count_is_bounded() {
+    let sections = (machine::MAX_ELEMENTS / 1000) as usize + 1;
+    let extra = "\n[[section]]\nlength = \"10 mm\"\nouter_diameter = \"25 mm\"\nmaterial = \"steel\"\nelements = 1000\n".repeat(sections);
+    let e = error_of(&format!("{BASE}{extra}"));
+    assert!(e.contains("`section.elements`") && e.contains(&format!("at most {} elements in all", machine::MAX_ELEMENTS)), "{e}");
 }

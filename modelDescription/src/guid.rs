@@ -21,6 +21,11 @@ pub fn guid(model_identifier: &str, machine_bytes: &[u8], build: &str) -> String
     format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }
 
+/// SHA-256 of `bytes`: the integrity check of a serialized FMU state.
+pub fn checksum(bytes: &[u8]) -> [u8; 32] {
+    Sha256::digest(bytes).into()
+}
+
 #[cfg(test)]
 mod tests {
     use super::guid;

@@ -11,13 +11,15 @@
 mod error;
 mod guid;
 mod name;
+mod number;
 mod structure;
 mod validate;
 mod xml;
 
 pub use error::DescriptionError;
-pub use guid::guid;
+pub use guid::{checksum, guid};
 pub use name::check_structured_name;
+pub use number::readable;
 pub use structure::{ModelStructure, Unknown};
 
 /// `causality` of a ScalarVariable (spec 2.2.7).

@@ -157,26 +157,27 @@ fn check_kind(md: &ModelDescription, v: &ScalarVariable) -> Result<(), E> {
     }
 }
 
-fn check_range<T: PartialOrd + std::fmt::Display + Copy>(
+fn check_range<T: PartialOrd + Into<f64> + Copy>(
     name: &str,
     start: Option<T>,
     min: Option<T>,
     max: Option<T>,
 ) -> Result<(), E> {
     let fail = |detail: String| Err(E::OutOfRange { name: name.to_owned(), detail });
+    let shown = |x: T| crate::readable(x.into());
     if let (Some(lo), Some(hi)) = (min, max) {
         if lo > hi {
-            return fail(format!("min {lo} is greater than max {hi}"));
+            return fail(format!("min {} is greater than max {}", shown(lo), shown(hi)));
         }
     }
     if let (Some(s), Some(lo)) = (start, min) {
         if s < lo {
-            return fail(format!("start {s} is below min {lo}"));
+            return fail(format!("start {} is below min {}", shown(s), shown(lo)));
         }
     }
     if let (Some(s), Some(hi)) = (start, max) {
         if s > hi {
-            return fail(format!("start {s} is above max {hi}"));
+            return fail(format!("start {} is above max {}", shown(s), shown(hi)));
         }
     }
     Ok(())

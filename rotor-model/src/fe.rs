@@ -258,21 +258,34 @@ impl FeModel {
         match m.orientation {
             Orientation::Vertical => {
                 for sections in machine::rotors(m) {
-                    let in_rotor = |e: &&MeshElement| sections.contains(&e.section);
-                    let x0 = self.elements.iter().filter(in_rotor).map(|e| e.x0).fold(f64::MAX, f64::min);
-                    let x1 = self.elements.iter().filter(in_rotor).map(|e| e.x1).fold(f64::MIN, f64::max);
+                    let elements: Vec<&MeshElement> = self.elements.iter().filter(|e| sections.contains(&e.section)).collect();
+                    let (Some(first), Some(last)) = (elements.first(), elements.last()) else {
+                        continue;
+                    };
+                    let (x0, x1) = (first.x0, last.x1);
                     let tol = POSITION_TOLERANCE;
                     let Some(axial) = m.axial_ambs.iter().find(|a| a.position >= x0 - tol && a.position <= x1 + tol) else {
                         continue;
                     };
-                    let weight = g * self.rotor_mass_below(&sections, f64::MAX);
+                    let disks = self.disks_on(first.left..=last.right);
+                    let weight = g * (elements.iter().map(|e| e.beam.mass_per_length() * e.beam.length).sum::<f64>()
+                        + disks.iter().map(|d| d.1).sum::<f64>());
                     let mut geometric = std::mem::replace(&mut self.geometric, SymBand::zeros(0));
-                    for e in self.elements.iter().filter(in_rotor) {
+                    // The mass below each element's middle, accumulated along the rotor (the
+                    // elements ascend in x): the elements below it, its lower half, the disks below.
+                    let (mut distributed, mut disk_mass, mut next_disk) = (0.0, 0.0, 0);
+                    for e in elements {
                         let mid = 0.5 * (e.x0 + e.x1);
-                        let below = g * self.rotor_mass_below(&sections, mid);
+                        while disks.get(next_disk).is_some_and(|d| d.0 < mid) {
+                            disk_mass += disks[next_disk].1;
+                            next_disk += 1;
+                        }
+                        let mass_per_length = e.beam.mass_per_length();
+                        let below = g * (distributed + mass_per_length * (mid - e.x0) + disk_mass);
                         let tension = if mid < axial.position { below } else { below - weight };
                         let dofs = [2 * e.left, 2 * e.left + 1, 2 * e.right, 2 * e.right + 1];
                         geometric.add_element(&dofs, &e.beam.geometric_stiffness(tension));
+                        distributed += mass_per_length * e.beam.length;
                     }
                     self.geometric = geometric;
                 }
@@ -293,13 +306,12 @@ impl FeModel {
         }
     }
 
-    /// Mass (kg) of the rotor made of `sections` below position x, its disks included.
-    fn rotor_mass_below(&self, sections: &std::ops::Range<usize>, x: f64) -> f64 {
-        let elements = self.elements.iter().filter(|e| sections.contains(&e.section));
-        let distributed: f64 = elements.clone().map(|e| e.beam.mass_per_length() * (x.min(e.x1) - e.x0).max(0.0)).sum();
-        let on_rotor = |node: usize| elements.clone().any(|e| e.left == node || e.right == node);
-        let disks: f64 = self.disks.iter().filter(|d| self.nodes[d.node] < x && on_rotor(d.node)).map(|d| d.mass).sum();
-        distributed + disks
+    /// (position, mass) of the disks on the nodes `nodes` (one rotor of the shaft line), by
+    /// ascending position.
+    fn disks_on(&self, nodes: std::ops::RangeInclusive<usize>) -> Vec<(f64, f64)> {
+        let mut disks: Vec<(f64, f64)> = self.disks.iter().filter(|d| nodes.contains(&d.node)).map(|d| (self.nodes[d.node], d.mass)).collect();
+        disks.sort_by(|a, b| a.0.total_cmp(&b.0));
+        disks
     }
 }
 

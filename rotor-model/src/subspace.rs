@@ -25,7 +25,7 @@
 //! the residuals of the wanted pairs, relative to the norm of T, are below 1e-13 (a few eps: the
 //! rounding level of the banded solves); the vectors of the next Rayleigh-Ritz step are returned.
 
-use crate::band::{Block, SymBand};
+use crate::band::{BandLdlt, Block, SymBand};
 use crate::fe::ModelError;
 use crate::modal::{generalized_eigen, spectral_shift};
 use faer::linalg::matmul::matmul;
@@ -56,8 +56,8 @@ pub fn lowest_eigenpairs(stiffness: &SymBand, mass: &SymBand, count: usize) -> R
     if 2 * p >= n {
         return dense_lowest(stiffness, mass, count);
     }
-    let sigma = spectral_shift(stiffness.trace(), mass.trace())?;
-    let shifted = stiffness.combination(1.0, mass, sigma).ldlt();
+    let mut sigma = spectral_shift(stiffness.trace(), mass.trace())?;
+    let mut shifted = stiffness.combination(1.0, mass, sigma).ldlt();
     if !shifted.is_positive_definite() {
         return Err(ModelError("the stiffness matrix is not positive semi-definite (a negative stiffness?)".into()));
     }
@@ -71,10 +71,14 @@ pub fn lowest_eigenpairs(stiffness: &SymBand, mass: &SymBand, count: usize) -> R
         let mut yb = mass.mul_block(&xb);
         let converged = settled && max_residual(&theta[..count], &x, &y, &xb, &yb) < RESIDUAL_TOLERANCE;
         normalise_columns(&mut xb, &mut yb, &mut y);
-        let (next, q) = rayleigh_ritz(&xb, &y, &yb)?;
+        let (mut next, q) = rayleigh_ritz(&xb, &y, &yb)?;
         x = product(&xb, &q);
         y = mass.mul_block(&x);
         settled = !theta.is_empty() && (0..count).all(|i| (next[i] - theta[i]).abs() <= VALUE_TOLERANCE * next[i]);
+        if let Some((lower, factor)) = lower_shift(stiffness, mass, sigma, next[count - 1] - sigma) {
+            next.iter_mut().for_each(|t| *t += lower - sigma);
+            (sigma, shifted, settled) = (lower, factor, false);
+        }
         theta = next;
         if converged {
             sturm_check(stiffness, mass, &theta, sigma, count)?;
@@ -83,6 +87,27 @@ pub fn lowest_eigenpairs(stiffness: &SymBand, mass: &SymBand, count: usize) -> R
         }
     }
     Err(ModelError(format!("the subspace iteration for {count} modes did not converge in {MAX_ITERATIONS} iterations")))
+}
+
+/// A shift above this fraction of the highest wanted eigenvalue is lowered to [`SHIFT_FRACTION`]
+/// of it.
+const SHIFT_CEILING: f64 = 0.1;
+const SHIFT_FRACTION: f64 = 0.01;
+
+/// A lower shift and its factor when `sigma` is large against `wanted`, the Ritz estimate of the
+/// highest wanted eigenvalue (an upper bound of it). The trace shift of [`spectral_shift`] grows
+/// with the fourth power of the element count (the rotational stiffness of an element of length
+/// l goes as 1 / l, its rotary inertia as l^3) while the wanted eigenvalues stay put, and each
+/// iteration gains only the factor (lambda_i + sigma) / (lambda_p+1 + sigma): on a fine mesh the
+/// iteration would stall. With sigma a hundredth of the wanted eigenvalues the iteration count
+/// does not depend on the mesh, and the work grows linearly with the element count.
+fn lower_shift(stiffness: &SymBand, mass: &SymBand, sigma: f64, wanted: f64) -> Option<(f64, BandLdlt)> {
+    if !(wanted > 0.0 && sigma > SHIFT_CEILING * wanted) {
+        return None;
+    }
+    let lower = SHIFT_FRACTION * wanted;
+    let factor = stiffness.combination(1.0, mass, lower).ldlt();
+    factor.is_positive_definite().then_some((lower, factor))
 }
 
 /// The dense reference solver, for models too small for a subspace of p < n vectors.
