@@ -8,27 +8,16 @@
 //! null arrays), and runs inside `catch_unwind`: a panic is logged, puts the instance into
 //! the error state and returns fmi2Error; nothing unwinds into the master.
 
-use std::any::Any;
 use std::ffi::{c_char, c_int, CStr, CString};
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr::null_mut;
 
 use crate::instance::{Fail, Instance, Res};
 use crate::logging::{send, Log};
 use crate::model::CoSimModel;
+use crate::panics::guarded;
 use crate::state::{self, Mask, Phase};
 pub use crate::types::*;
 use crate::uri::resource_path;
-
-fn panic_message(payload: &(dyn Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_owned()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "(no message)".to_owned()
-    }
-}
 
 /// Runs `body` on the instance behind `c` if `mask` allows the current state; maps a
 /// failure or panic to the status and the instance state of [`Fail`].
@@ -39,20 +28,19 @@ unsafe fn with_instance<M: CoSimModel>(c: fmi2Component, func: &str, mask: Mask,
     let Some(instance) = (unsafe { c.cast::<Instance<M>>().as_mut() }) else {
         return Status::Error;
     };
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
+    let outcome = guarded(|| {
         let phase = instance.phase();
         if !mask.allows(phase) {
             return Err(illegal_call(phase));
         }
         body(instance)
-    }));
+    });
     let failure = match outcome {
         Ok(Ok(status)) => return status,
         Ok(Err(failure)) => failure,
-        Err(p) => Fail::Model(format!("the model panicked: {}", panic_message(p.as_ref()))),
+        Err(panic) => Fail::Model(panic),
     };
-    let report = catch_unwind(AssertUnwindSafe(|| report(&mut *instance, func, failure)));
-    report.unwrap_or(Status::Error)
+    guarded(|| report(&mut *instance, func, failure)).unwrap_or(Status::Error)
 }
 
 /// The refusal of a call the state machine does not allow in `phase`.
@@ -179,20 +167,29 @@ unsafe fn instance_args(name: &CStr, fmu_type: fmi2Type, guid: fmi2String, locat
     Ok((unsafe { CStr::from_ptr(guid) }.to_owned(), resource_path(location)?))
 }
 
-/// Builds the instance: arguments, model from the resources, table, GUID.
+/// The refusal of a master's GUID that is not the FMU's.
+fn guid_mismatch(passed: &CStr, resources: &std::path::Path, ours: &str) -> String {
+    format!(
+        "GUID mismatch: the master passed {}, this binary with the machine file in {} is {ours}; \
+         the modelDescription.xml does not belong to this binary and resources",
+        passed.to_string_lossy(),
+        resources.display(),
+    )
+}
+
+/// Builds the instance: arguments, GUID (from the resources, before the model is built), model
+/// from the resources, table.
 unsafe fn create<M: CoSimModel>(name: &CStr, fmu_type: fmi2Type, guid: fmi2String, location: fmi2String, logger: Logger, env: fmi2ComponentEnvironment, on: bool) -> Result<Instance<M>, String> {
     let (guid, resources) = unsafe { instance_args(name, fmu_type, guid, location) }?;
+    let expected = M::guid_of(&resources).map_err(|e| format!("cannot read the FMU's resources in {}: {e}", resources.display()))?;
+    if guid.to_bytes() != expected.as_bytes() {
+        return Err(guid_mismatch(&guid, &resources, &expected));
+    }
     let model = M::instantiate(&resources).map_err(|e| format!("cannot build the model from {}: {e}", resources.display()))?;
     let md = model.description();
     md.validate().map_err(|e| format!("the model's variable table is invalid: {e}"))?;
     if guid.to_bytes() != md.guid.as_bytes() {
-        return Err(format!(
-            "GUID mismatch: the master passed {}, this binary with the machine file in {} is {}; \
-             the modelDescription.xml does not belong to this binary and resources",
-            guid.to_string_lossy(),
-            resources.display(),
-            md.guid
-        ));
+        return Err(guid_mismatch(&guid, &resources, &md.guid));
     }
     let categories: Vec<String> = md.all_log_categories().into_iter().map(|c| c.name).collect();
     let log = Log::new(logger, env, name.to_owned(), &categories, on);
@@ -208,17 +205,12 @@ pub unsafe fn instantiate<M: CoSimModel>(name: fmi2String, fmu_type: fmi2Type, g
     let Some(logger) = functions.logger else { return null_mut() };
     let env = functions.component_environment;
     let name: CString = if name.is_null() { CString::default() } else { unsafe { CStr::from_ptr(name) }.to_owned() };
-    let built = catch_unwind(AssertUnwindSafe(|| unsafe {
-        create::<M>(&name, fmu_type, guid, location, logger, env, logging_on != FMI2_FALSE)
-    }));
+    let built = guarded(|| unsafe { create::<M>(&name, fmu_type, guid, location, logger, env, logging_on != FMI2_FALSE) });
     let failure = match built {
         Ok(Ok(instance)) => return Box::into_raw(Box::new(instance)).cast(),
-        Ok(Err(m)) => m,
-        Err(p) => format!("the model panicked: {}", panic_message(p.as_ref())),
+        Ok(Err(m)) | Err(m) => m,
     };
-    let _ = catch_unwind(AssertUnwindSafe(|| unsafe {
-        send(logger, env, &name, Status::Error, c"logStatusError", &format!("fmi2Instantiate: {failure}"))
-    }));
+    let _ = guarded(|| unsafe { send(logger, env, &name, Status::Error, c"logStatusError", &format!("fmi2Instantiate: {failure}")) });
     null_mut()
 }
 
@@ -231,7 +223,7 @@ pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
         return;
     }
     let boxed = unsafe { Box::from_raw(c.cast::<Instance<M>>()) };
-    let _ = catch_unwind(AssertUnwindSafe(|| drop(boxed)));
+    let _ = guarded(|| drop(boxed));
 }
 
 /// fmi2SetupExperiment (spec 2.1.6).

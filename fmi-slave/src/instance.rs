@@ -4,11 +4,11 @@
 
 use std::ffi::{c_char, CStr, CString};
 
-use model_description::VarType;
+use model_description::{readable, Causality, VarType, Variability};
 
 use crate::logging::{c_text, Log, LogSink};
 use crate::model::{CoSimModel, StepOutcome};
-use crate::snapshot::{self, owner_of, Core, Snapshot};
+use crate::snapshot::{self, check_core, Core, Snapshot};
 use crate::state::Phase;
 use crate::types::{fmi2Boolean, fmi2FMUstate, fmi2String, Status, FMI2_FALSE, FMI2_TRUE};
 use crate::variables::VariableIndex;
@@ -34,19 +34,19 @@ pub fn communication_point_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
-/// A number for a message: plain for moderate magnitudes, in exponent form beyond.
-fn compact(x: f64) -> String {
-    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) {
-        x.to_string()
-    } else {
-        format!("{x:e}")
-    }
+/// The latest time |t| (s) at which a clock of period `period` is still resolved: where the
+/// spacing of doubles, |t| 2^-52, reaches the tolerance of 1e-6 periods within which the models
+/// match their clocks' instants with communication points (4.5e5 s for 100 us, 4.5e4 s for
+/// 10 us). Beyond it the rounding of instants and of a master's t + h could move an instant
+/// across a communication point, and a tick count could exceed what a double counts exactly.
+pub fn latest_resolved_time(period: f64) -> f64 {
+    1e-6 * period / f64::EPSILON
 }
 
 /// The refusal of a communication step size that is not positive and finite.
 #[cold]
 fn bad_step_size(step: f64) -> Fail {
-    Fail::Usage(format!("communicationStepSize {step} must be positive and finite"))
+    Fail::Usage(format!("communicationStepSize {} must be positive and finite", readable(step)))
 }
 
 /// The refusal of a communication step longer than the model's limit.
@@ -54,8 +54,8 @@ fn bad_step_size(step: f64) -> Fail {
 fn step_too_long(step: f64, limit: f64) -> Fail {
     Fail::Usage(format!(
         "communicationStepSize {} s exceeds this model's limit of {} s per fmi2DoStep (which keeps a call's time bounded): take shorter steps",
-        compact(step),
-        compact(limit)
+        readable(step),
+        readable(limit)
     ))
 }
 
@@ -63,7 +63,9 @@ fn step_too_long(step: f64, limit: f64) -> Fail {
 #[cold]
 fn discontinuous(current: f64, expected: f64, tolerance: f64) -> Fail {
     Fail::Usage(format!(
-        "currentCommunicationPoint {current} does not continue the last communication point {expected} (tolerance {tolerance:e})"
+        "currentCommunicationPoint {} does not continue the last communication point {} (tolerance {tolerance:e})",
+        readable(current),
+        readable(expected)
     ))
 }
 
@@ -77,9 +79,34 @@ pub struct Instance<M: CoSimModel> {
     initial: M::State,
     model_identifier: String,
     guid: String,
-    owner: u64,
+    /// The parameters and inputs (Real and Integer, not constant) a restored state's values are
+    /// checked for, as a set checks them.
+    restored_reals: Vec<u32>,
+    restored_integers: Vec<u32>,
+    /// The live FMU states this instance handed out; only these handles are dereferenced, and
+    /// those still here at fmi2FreeInstance are freed with the instance.
+    states: Vec<fmi2FMUstate>,
     /// Strings handed out by the last fmi2GetString; valid until the next one.
     strings: Vec<CString>,
+}
+
+impl<M: CoSimModel> Drop for Instance<M> {
+    fn drop(&mut self) {
+        for handle in self.states.drain(..) {
+            unsafe { Snapshot::<M::State>::free(handle) };
+        }
+    }
+}
+
+/// The value references of the variables of type `t` whose values a restored state must hold
+/// in range: parameters and inputs that are not constants.
+fn restored_variables(md: &model_description::ModelDescription, t: VarType) -> Vec<u32> {
+    md.variables
+        .iter()
+        .filter(|v| v.var_type() == t && v.variability != Variability::Constant)
+        .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input))
+        .map(|v| v.value_reference)
+        .collect()
 }
 
 fn fresh_core() -> Core {
@@ -93,9 +120,22 @@ impl<M: CoSimModel> Instance<M> {
         let vars = VariableIndex::new(md);
         let model_identifier = md.model_identifier.clone();
         let guid = md.guid.clone();
-        let owner = owner_of(&guid);
+        let restored_reals = restored_variables(md, VarType::Real);
+        let restored_integers = restored_variables(md, VarType::Integer);
         let initial = model.save_state();
-        Instance { log, core: fresh_core(), model, vars, initial, model_identifier, guid, owner, strings: Vec::new() }
+        Instance {
+            log,
+            core: fresh_core(),
+            model,
+            vars,
+            initial,
+            model_identifier,
+            guid,
+            restored_reals,
+            restored_integers,
+            states: Vec::new(),
+            strings: Vec::new(),
+        }
     }
 
     /// The current state of the state machine.
@@ -136,8 +176,10 @@ impl<M: CoSimModel> Instance<M> {
     }
 
     /// fmi2ExitInitializationMode (spec 2.1.6): the instance is then at its start time,
-    /// ready for the first fmi2DoStep.
+    /// ready for the first fmi2DoStep. A combination of parameters the model refuses
+    /// ([`CoSimModel::check_parameters`]) leaves it in Initialization Mode, to be corrected.
     pub(crate) fn exit_initialization_mode(&mut self) -> Res {
+        self.model.check_parameters().map_err(Fail::Usage)?;
         self.model.exit_initialization_mode(&LogSink::new(&self.log)).map_err(Fail::Model)?;
         self.core.phase = Phase::StepComplete;
         self.core.time = self.core.start_time;
@@ -172,7 +214,7 @@ impl<M: CoSimModel> Instance<M> {
     /// fmi2GetReal (spec 2.1.7).
     pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Res {
         self.check_get(VarType::Real, vrs)?;
-        self.model.get_reals(vrs, out).map_err(Fail::Model)?;
+        self.model.get_reals(vrs, out).map_err(Fail::Usage)?;
         Ok(Status::Ok)
     }
 
@@ -180,7 +222,7 @@ impl<M: CoSimModel> Instance<M> {
     pub(crate) fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Res {
         self.check_get(VarType::Integer, vrs)?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            *slot = self.model.get_integer(vr).map_err(Fail::Model)?;
+            *slot = self.model.get_integer(vr).map_err(Fail::Usage)?;
         }
         Ok(Status::Ok)
     }
@@ -189,7 +231,7 @@ impl<M: CoSimModel> Instance<M> {
     pub(crate) fn get_boolean(&mut self, vrs: &[u32], out: &mut [fmi2Boolean]) -> Res {
         self.check_get(VarType::Boolean, vrs)?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            let b = self.model.get_boolean(vr).map_err(Fail::Model)?;
+            let b = self.model.get_boolean(vr).map_err(Fail::Usage)?;
             *slot = if b { FMI2_TRUE } else { FMI2_FALSE };
         }
         Ok(Status::Ok)
@@ -201,7 +243,7 @@ impl<M: CoSimModel> Instance<M> {
         self.check_get(VarType::String, vrs)?;
         self.strings.clear();
         for &vr in vrs {
-            let s = self.model.get_string(vr).map_err(Fail::Model)?;
+            let s = self.model.get_string(vr).map_err(Fail::Usage)?;
             self.strings.push(c_text(&s));
         }
         for (slot, s) in out.iter_mut().zip(&self.strings) {
@@ -333,72 +375,121 @@ impl<M: CoSimModel> Instance<M> {
         self.core.terminate_requested
     }
 
+    /// The snapshot behind `handle` if it is one of this instance's live FMU states.
+    #[allow(clippy::mut_from_ref)] // the instance owns its snapshots; one is borrowed at a time
+    fn snapshot(&self, handle: fmi2FMUstate) -> Result<&mut Snapshot<M::State>, Fail> {
+        if handle.is_null() {
+            return Err(Fail::Usage("the FMU state is a null pointer".to_owned()));
+        }
+        if !self.states.contains(&handle) {
+            return Err(Fail::Usage(
+                "the pointer is not a live FMU state of this instance (freed, made by another instance, or never an FMU state)".to_owned(),
+            ));
+        }
+        Ok(unsafe { Snapshot::<M::State>::from_handle(handle) })
+    }
+
+    /// A new live FMU state.
+    fn new_snapshot(&mut self, core: Core, model: M::State) -> fmi2FMUstate {
+        let handle = Snapshot::into_handle(core, model);
+        self.states.push(handle);
+        handle
+    }
+
     /// fmi2GetFMUstate (spec 2.1.8): a new snapshot if `*handle` is null, else the snapshot
     /// `*handle` is overwritten.
-    ///
-    /// # Safety
-    /// `*handle` must be null or a live handle of this crate.
-    pub(crate) unsafe fn get_fmu_state(&mut self, handle: &mut fmi2FMUstate) -> Res {
+    pub(crate) fn get_fmu_state(&mut self, handle: &mut fmi2FMUstate) -> Res {
         if handle.is_null() {
-            *handle = Snapshot::into_handle(self.owner, self.core, self.model.save_state());
+            *handle = self.new_snapshot(self.core, self.model.save_state());
             return Ok(Status::Ok);
         }
-        let snap = unsafe { Snapshot::<M::State>::from_handle(*handle, self.owner) }.map_err(Fail::Usage)?;
+        let saved = self.model.save_state();
+        let snap = self.snapshot(*handle)?;
         snap.core = self.core;
-        snap.model = self.model.save_state();
+        snap.model = saved;
         Ok(Status::Ok)
     }
 
     /// fmi2SetFMUstate (spec 2.1.8): the model state, the communication point and the
-    /// state-machine state become those of the snapshot.
-    ///
-    /// # Safety
-    /// `handle` must be null or a live handle of this crate.
-    pub(crate) unsafe fn set_fmu_state(&mut self, handle: fmi2FMUstate) -> Res {
-        let snap = unsafe { Snapshot::<M::State>::from_handle(handle, self.owner) }.map_err(Fail::Usage)?;
-        self.model.restore_state(&snap.model);
-        self.core = snap.core;
+    /// state-machine state become those of the snapshot, once it passed every check of
+    /// [`Instance::adopt`].
+    pub(crate) fn set_fmu_state(&mut self, handle: fmi2FMUstate) -> Res {
+        let snap = self.snapshot(handle)?;
+        let (core, state) = (snap.core, snap.model.clone());
+        self.adopt(core, &state)
+    }
+
+    /// Makes a saved state the instance's if it passes the checks of a set: the core's phase
+    /// and times ([`check_core`]), the model's structure and invariants
+    /// ([`CoSimModel::check_state`]), then every parameter and input finite and within its
+    /// declared range. A refused state leaves the instance as it was.
+    fn adopt(&mut self, core: Core, state: &M::State) -> Res {
+        let refused = |why: String| Fail::Usage(format!("the FMU state is refused: {why}; the instance is left as it was"));
+        check_core(&core).map_err(refused)?;
+        self.model.check_state(state, model_time(&core)).map_err(refused)?;
+        let current = self.model.save_state();
+        self.model.restore_state(state);
+        if let Err(why) = self.check_restored_values() {
+            self.model.restore_state(&current);
+            return Err(refused(why));
+        }
+        self.core = core;
         Ok(Status::Ok)
     }
 
+    /// The parameters and inputs of the model's current state, each against its declared range.
+    fn check_restored_values(&mut self) -> Result<(), String> {
+        let mut reals = vec![0.0; self.restored_reals.len()];
+        self.model.get_reals(&self.restored_reals, &mut reals)?;
+        for (&vr, &value) in self.restored_reals.iter().zip(&reals) {
+            VariableIndex::check_real(self.vars.get(VarType::Real, vr)?, value)?;
+        }
+        for &vr in &self.restored_integers {
+            let value = self.model.get_integer(vr)?;
+            VariableIndex::check_integer(self.vars.get(VarType::Integer, vr)?, value)?;
+        }
+        Ok(())
+    }
+
     /// fmi2FreeFMUstate (spec 2.1.8): frees `*handle` and sets it to null; null is a no-op.
-    ///
-    /// # Safety
-    /// `*handle` must be null or a live handle of this crate.
-    pub(crate) unsafe fn free_fmu_state(&mut self, handle: &mut fmi2FMUstate) -> Res {
+    pub(crate) fn free_fmu_state(&mut self, handle: &mut fmi2FMUstate) -> Res {
         if handle.is_null() {
             return Ok(Status::Ok);
         }
-        unsafe { Snapshot::<M::State>::from_handle(*handle, self.owner) }.map_err(Fail::Usage)?;
+        self.snapshot(*handle)?;
+        self.states.retain(|&h| h != *handle);
         unsafe { Snapshot::<M::State>::free(*handle) };
         *handle = std::ptr::null_mut();
         Ok(Status::Ok)
     }
 
     /// The serialized bytes of the snapshot behind `handle` (spec 2.1.8).
-    ///
-    /// # Safety
-    /// `handle` must be null or a live handle of this crate.
-    pub(crate) unsafe fn serialize(&self, handle: fmi2FMUstate) -> Result<Vec<u8>, Fail> {
-        let snap = unsafe { Snapshot::<M::State>::from_handle(handle, self.owner) }.map_err(Fail::Usage)?;
+    pub(crate) fn serialize(&self, handle: fmi2FMUstate) -> Result<Vec<u8>, Fail> {
+        let snap = self.snapshot(handle)?;
         Ok(snapshot::serialize::<M>(&self.model_identifier, &self.guid, &snap.core, &snap.model))
     }
 
     /// fmi2DeSerializeFMUstate (spec 2.1.8): a snapshot from bytes, into `*handle` (new if
-    /// null, overwritten otherwise).
-    ///
-    /// # Safety
-    /// `*handle` must be null or a live handle of this crate.
-    pub(crate) unsafe fn deserialize(&mut self, bytes: &[u8], handle: &mut fmi2FMUstate) -> Res {
-        let (core, state) =
-            snapshot::deserialize::<M>(&self.model_identifier, &self.guid, bytes).map_err(Fail::Usage)?;
+    /// null, overwritten otherwise). The bytes must pass the checksum, the origin and the
+    /// structural checks of [`check_core`] and [`CoSimModel::check_state`]; the value ranges
+    /// are checked when the state is set.
+    pub(crate) fn deserialize(&mut self, bytes: &[u8], handle: &mut fmi2FMUstate) -> Res {
+        let refused = |why: String| Fail::Usage(format!("the serialized FMU state is refused: {why}"));
+        let (core, state) = snapshot::deserialize::<M>(&self.model_identifier, &self.guid, bytes).map_err(refused)?;
+        self.model.check_state(&state, model_time(&core)).map_err(refused)?;
         if handle.is_null() {
-            *handle = Snapshot::into_handle(self.owner, core, state);
+            *handle = self.new_snapshot(core, state);
             return Ok(Status::Ok);
         }
-        let snap = unsafe { Snapshot::<M::State>::from_handle(*handle, self.owner) }.map_err(Fail::Usage)?;
+        let snap = self.snapshot(*handle)?;
         snap.core = core;
         snap.model = state;
         Ok(Status::Ok)
     }
+}
+
+/// The time the model's own state is at: the communication point, or after a discarded step
+/// the last successful time.
+fn model_time(core: &Core) -> f64 {
+    core.last_successful_time
 }

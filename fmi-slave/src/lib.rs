@@ -16,13 +16,14 @@ mod export;
 mod instance;
 pub mod logging;
 mod model;
+mod panics;
 mod snapshot;
 pub mod state;
 pub mod types;
 pub mod uri;
 pub mod variables;
 
-pub use instance::{communication_point_tolerance, Instance};
+pub use instance::{communication_point_tolerance, latest_resolved_time, Instance};
 pub use logging::LogSink;
 pub use model::{CoSimModel, Refused, StepOutcome};
 pub use model_description;

@@ -6,6 +6,10 @@
 //! because the master has no other way to learn why a call failed or why a step stopped short
 //! (a diverging simulation). All other messages go out only while their category, or
 //! `logAll`, is switched on.
+//!
+//! No message is cut short by a master's buffer: a text longer than [`PIECE`] bytes goes out
+//! as several logger calls, split at line ends where it has them (FMPy formats each call into
+//! 2048 bytes and drops the rest).
 
 use std::ffi::{c_char, CStr, CString};
 
@@ -32,14 +36,47 @@ pub(crate) fn c_text(text: &str) -> CString {
     CString::new(text.replace('\0', "\\0")).unwrap_or_default()
 }
 
-/// Sends one message through `logger` (used also before an instance exists).
+/// The longest text of one logger call (bytes), well inside the 2048-byte buffers of masters
+/// such as FMPy.
+pub const PIECE: usize = 1000;
+
+/// What starts every piece of a split message after the first.
+const CONTINUED: &str = "(continued) ";
+
+/// The pieces of `text` of at most [`PIECE`] bytes: cut after the last line end that fits, else
+/// before the last space, else at a character boundary; the line end or space at a cut is
+/// dropped.
+pub fn pieces(text: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while rest.len() > PIECE {
+        let mut end = PIECE;
+        while !rest.is_char_boundary(end) {
+            end -= 1;
+        }
+        let head = &rest[..end];
+        let (cut, skip) = match head.rfind('\n').or_else(|| head.rfind(' ')) {
+            Some(at) if at > 0 => (at, 1),
+            _ => (end, 0),
+        };
+        out.push(&rest[..cut]);
+        rest = &rest[cut + skip..];
+    }
+    out.push(rest);
+    out
+}
+
+/// Sends one message through `logger` (used also before an instance exists), in
+/// [`pieces`] if it is long.
 ///
 /// # Safety
 /// `logger` and `env` must be the master's callback and environment.
 pub(crate) unsafe fn send(logger: Logger, env: fmi2ComponentEnvironment, name: &CStr, status: Status, category: &CStr, text: &str) {
-    let message = c_text(text);
-    let text_arg: *const c_char = message.as_ptr();
-    unsafe { logger(env, name.as_ptr(), status, category.as_ptr(), FORMAT.as_ptr(), text_arg) };
+    for (i, piece) in pieces(text).into_iter().enumerate() {
+        let message = if i == 0 { c_text(piece) } else { c_text(&format!("{CONTINUED}{piece}")) };
+        let text_arg: *const c_char = message.as_ptr();
+        unsafe { logger(env, name.as_ptr(), status, category.as_ptr(), FORMAT.as_ptr(), text_arg) };
+    }
 }
 
 /// The logger of one instance: callback, environment, name and category switches.
@@ -137,5 +174,33 @@ impl<'a> LogSink<'a> {
     /// Logs `text` under one of the model's (or the standard) categories.
     pub fn log(&self, status: Status, category: &str, text: &str) {
         self.log.log(status, category, text);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{pieces, PIECE};
+
+    #[test]
+    fn long_messages_split_at_line_ends_and_lose_nothing() {
+        let lines: Vec<String> = (0..40).map(|i| format!("channel AMB{i}.z: {}", "x".repeat(60 + i))).collect();
+        let text = lines.join("\n");
+        let parts = pieces(&text);
+        assert!(parts.len() > 1);
+        assert!(parts.iter().all(|p| p.len() <= PIECE));
+        assert_eq!(parts.join("\n"), text, "the pieces are the lines, none cut");
+    }
+
+    #[test]
+    fn a_long_line_splits_at_spaces_or_characters() {
+        let words = "Rotor ".repeat(400);
+        let text = words.trim_end();
+        let parts = pieces(text);
+        assert_eq!(parts.join(" "), text);
+        assert!(parts.iter().all(|p| p.len() <= PIECE && !p.starts_with(' ')));
+        let unbroken = "ü".repeat(1500);
+        let parts = pieces(&unbroken);
+        assert_eq!(parts.concat(), unbroken);
+        assert!(parts.iter().all(|p| p.len() <= PIECE));
     }
 }

@@ -47,6 +47,11 @@ pub trait CoSimModel: Sized {
     /// `resources` folder (spec 2.1.5, fmi2Instantiate).
     fn instantiate(resources: &Path) -> Result<Self, String>;
 
+    /// The GUID of the FMU whose `resources` folder this is, computed without building the model
+    /// (a hash of the resource files), so that fmi2Instantiate refuses the modelDescription.xml
+    /// of another FMU before the model's build, however long that takes.
+    fn guid_of(resources: &Path) -> Result<String, String>;
+
     /// The variable table: the same value the exporter writes as modelDescription.xml
     /// (build both from one function of the machine file). Its `guid` is checked against
     /// the master's at fmi2Instantiate.
@@ -59,6 +64,15 @@ pub trait CoSimModel: Sized {
 
     /// fmi2EnterInitializationMode (spec 2.1.6).
     fn enter_initialization_mode(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// The combinations of the parameters set so far (each value alone passed its range), checked
+    /// by the generic layer at fmi2ExitInitializationMode before
+    /// [`CoSimModel::exit_initialization_mode`]: an `Err`, which should name the values involved,
+    /// is an fmi2Error that leaves the instance in Initialization Mode, so the master can correct
+    /// a value and call fmi2ExitInitializationMode again. Nothing to check by default.
+    fn check_parameters(&self) -> Result<(), String> {
         Ok(())
     }
 
@@ -135,6 +149,14 @@ pub trait CoSimModel: Sized {
     /// A copy of the state (fmi2GetFMUstate, spec 2.1.8; also taken right after
     /// instantiation so that fmi2Reset can return to it).
     fn save_state(&self) -> Self::State;
+
+    /// Whether `state` may become this model's state at the communication point `time`
+    /// (fmi2DeSerializeFMUstate, fmi2SetFMUstate): its structure fits this model (the lengths of
+    /// its machine), every value the model evolves is finite, and the invariants between its
+    /// fields hold (its own time is `time`). The generic layer checks the values of the
+    /// parameters and inputs against their declared ranges after this, as for a set; an `Err`
+    /// refuses the whole state with fmi2Error and leaves the instance as it was.
+    fn check_state(&self, state: &Self::State, time: f64) -> Result<(), String>;
 
     /// Makes `state` the current state (fmi2SetFMUstate, fmi2Reset).
     fn restore_state(&mut self, state: &Self::State);

@@ -2,21 +2,27 @@
 //! serialized form.
 //!
 //! Serialized layout (all little-endian):
-//! `magic "FMISLAVE"` | `u32 format version` | `str model identifier` | `str GUID` |
-//! `u8 phase` | `f64 time` | `f64 start time` | `f64 last successful time` | `bool terminate` |
-//! `bytes model state` (u64 length + the model's own encoding).
-//! The identifier and GUID make a state from another model, another machine file or
-//! another build fail with a message that says which.
+//! `magic "FMISLAVE"` | `u32 format version` | `[u8; 32] SHA-256 of the rest` |
+//! `str model identifier` | `str GUID` | `u8 phase` | `f64 time` | `f64 start time` |
+//! `f64 last successful time` | `bool terminate` | `bytes model state` (u64 length + the
+//! model's own encoding).
+//! The checksum refuses bytes changed in transit or storage; the identifier and GUID a state
+//! from another model, another machine file or another build, with a message that says which.
+//! What the bytes say is then checked like values a master sets ([`check_core`] here, the
+//! model's [`CoSimModel::check_state`] and the ranges in `instance`).
+
+use model_description::readable;
 
 use crate::bytes::{ByteReader, ByteWriter};
+use crate::instance::communication_point_tolerance;
 use crate::model::CoSimModel;
-use crate::state::Phase;
+use crate::state::{self, Phase};
 use crate::types::fmi2FMUstate;
 
 const MAGIC: &[u8; 8] = b"FMISLAVE";
-const FORMAT_VERSION: u32 = 1;
-/// First word of every live snapshot; zeroed when it is freed.
-const TAG: u64 = u64::from_le_bytes(*b"FMUstate");
+const FORMAT_VERSION: u32 = 2;
+/// Bytes of the checksum after magic and version.
+const CHECKSUM_LEN: usize = 32;
 
 /// The generic layer's part of the state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,53 +35,29 @@ pub(crate) struct Core {
     pub terminate_requested: bool,
 }
 
-/// What an `fmi2FMUstate` points to. `repr(C)` keeps `tag` and `owner` at fixed offsets
-/// whatever the model's state type, so a handle of another model is recognised.
-#[repr(C)]
+/// What an `fmi2FMUstate` points to; the instance that made it keeps the handle in its list
+/// of live states, and only handles of that list are ever dereferenced.
 pub(crate) struct Snapshot<S> {
-    tag: u64,
-    owner: u64,
     pub core: Core,
     pub model: S,
 }
 
-impl<S> Drop for Snapshot<S> {
-    fn drop(&mut self) {
-        self.tag = 0;
-    }
-}
-
-/// FNV-1a of the GUID: identifies the model a snapshot belongs to.
-pub(crate) fn owner_of(guid: &str) -> u64 {
-    guid.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
-}
-
 impl<S> Snapshot<S> {
     /// A new boxed snapshot, as a handle for the master.
-    pub fn into_handle(owner: u64, core: Core, model: S) -> fmi2FMUstate {
-        Box::into_raw(Box::new(Snapshot { tag: TAG, owner, core, model })).cast()
+    pub fn into_handle(core: Core, model: S) -> fmi2FMUstate {
+        Box::into_raw(Box::new(Snapshot { core, model })).cast()
     }
 
-    /// The snapshot behind `handle` if it is a live one of the model `owner`.
+    /// The snapshot behind a handle.
     ///
     /// # Safety
-    /// `handle` must be null or a pointer this crate returned and that has not been freed.
-    pub unsafe fn from_handle<'a>(handle: fmi2FMUstate, owner: u64) -> Result<&'a mut Snapshot<S>, String> {
-        if handle.is_null() {
-            return Err("the FMU state is a null pointer".to_owned());
-        }
-        let head = handle.cast::<[u64; 2]>();
-        let [tag, from] = unsafe { head.read() };
-        if tag != TAG {
-            return Err("the pointer is not a live FMU state of this FMU (freed, or never created here)".to_owned());
-        }
-        if from != owner {
-            return Err("the FMU state belongs to another FMU (another model or machine file)".to_owned());
-        }
-        Ok(unsafe { &mut *handle.cast::<Snapshot<S>>() })
+    /// `handle` must be a live handle of [`Snapshot::into_handle`] for the same `S` (one of
+    /// the instance's list).
+    pub unsafe fn from_handle<'a>(handle: fmi2FMUstate) -> &'a mut Snapshot<S> {
+        unsafe { &mut *handle.cast::<Snapshot<S>>() }
     }
 
-    /// Frees the snapshot behind a handle checked by [`Snapshot::from_handle`].
+    /// Frees the snapshot behind a handle.
     ///
     /// # Safety
     /// As for `from_handle`; the handle is dangling afterwards.
@@ -84,38 +66,81 @@ impl<S> Snapshot<S> {
     }
 }
 
+/// Whether a saved core may become an instance's: a phase an instance can be saved in (not
+/// Fatal, nor the asynchronous StepInProgress and StepCanceled that are never entered), finite
+/// times, the start time not after the communication point and the last successful time not
+/// before it (after a discarded step it lies beyond), both within the tolerance of a
+/// communication point.
+pub(crate) fn check_core(core: &Core) -> Result<(), String> {
+    if !state::RESTORABLE.allows(core.phase) {
+        return Err(format!("the state's phase {:?} cannot be restored (no FMU state is saved in it)", core.phase));
+    }
+    let times = [("time", core.time), ("start time", core.start_time), ("last successful time", core.last_successful_time)];
+    if let Some((name, t)) = times.iter().find(|(_, t)| !t.is_finite()) {
+        return Err(format!("the state's {name} {t} is not finite"));
+    }
+    let tolerance = communication_point_tolerance(core.time);
+    let misplaced = |what: &str, t: f64, relation: &str| {
+        Err(format!("the state's {what} {} lies {relation} its communication point {}", readable(t), readable(core.time)))
+    };
+    if core.start_time > core.time + tolerance {
+        return misplaced("start time", core.start_time, "after");
+    }
+    if core.last_successful_time < core.time - tolerance {
+        return misplaced("last successful time", core.last_successful_time, "before");
+    }
+    Ok(())
+}
+
 /// The serialized bytes of a snapshot.
 pub(crate) fn serialize<M: CoSimModel>(model_identifier: &str, guid: &str, core: &Core, state: &M::State) -> Vec<u8> {
     let mut model = ByteWriter::new();
     M::write_state(state, &mut model);
+    let mut body = ByteWriter::new();
+    body.put_str(model_identifier);
+    body.put_str(guid);
+    body.put_u8(core.phase.code());
+    body.put_f64(core.time);
+    body.put_f64(core.start_time);
+    body.put_f64(core.last_successful_time);
+    body.put_bool(core.terminate_requested);
+    body.put_bytes(model.as_slice());
+    let body = body.into_bytes();
     let mut w = ByteWriter::new();
     for &b in MAGIC {
         w.put_u8(b);
     }
     w.put_u32(FORMAT_VERSION);
-    w.put_str(model_identifier);
-    w.put_str(guid);
-    w.put_u8(core.phase.code());
-    w.put_f64(core.time);
-    w.put_f64(core.start_time);
-    w.put_f64(core.last_successful_time);
-    w.put_bool(core.terminate_requested);
-    w.put_bytes(model.as_slice());
-    w.into_bytes()
+    for b in model_description::checksum(&body) {
+        w.put_u8(b);
+    }
+    let mut bytes = w.into_bytes();
+    bytes.extend_from_slice(&body);
+    bytes
 }
 
-fn check_header(r: &mut ByteReader<'_>, model_identifier: &str, guid: &str) -> Result<(), String> {
-    let mut magic = [0u8; 8];
-    for b in &mut magic {
-        *b = r.u8().map_err(|_| "the data is too short to be a serialized FMU state".to_owned())?;
+/// Magic, version and checksum; returns the checked body.
+fn check_envelope(bytes: &[u8]) -> Result<&[u8], String> {
+    let head = MAGIC.len() + 4 + CHECKSUM_LEN;
+    if bytes.len() < head {
+        return Err("the data is too short to be a serialized FMU state".to_owned());
     }
-    if &magic != MAGIC {
+    if &bytes[..MAGIC.len()] != MAGIC {
         return Err("the data is not a serialized FMU state of an fmi-slave FMU (bad magic)".to_owned());
     }
+    let mut r = ByteReader::new(&bytes[MAGIC.len()..]);
     let version = r.u32()?;
     if version != FORMAT_VERSION {
         return Err(format!("serialized state format {version}, this FMU reads format {FORMAT_VERSION}"));
     }
+    let (saved_sum, body) = bytes[MAGIC.len() + 4..].split_at(CHECKSUM_LEN);
+    if model_description::checksum(body) != saved_sum {
+        return Err("the serialized state is corrupted: its SHA-256 checksum does not match its contents".to_owned());
+    }
+    Ok(body)
+}
+
+fn check_origin(r: &mut ByteReader<'_>, model_identifier: &str, guid: &str) -> Result<(), String> {
     let id = r.string()?;
     if id != model_identifier {
         return Err(format!("the state was saved by model '{id}', this is model '{model_identifier}'"));
@@ -129,10 +154,11 @@ fn check_header(r: &mut ByteReader<'_>, model_identifier: &str, guid: &str) -> R
     Ok(())
 }
 
-/// Reads serialized bytes back, rejecting states of other models, machines or builds.
+/// Reads serialized bytes back, rejecting corrupted bytes and states of other models, machines
+/// or builds.
 pub(crate) fn deserialize<M: CoSimModel>(model_identifier: &str, guid: &str, bytes: &[u8]) -> Result<(Core, M::State), String> {
-    let mut r = ByteReader::new(bytes);
-    check_header(&mut r, model_identifier, guid)?;
+    let mut r = ByteReader::new(check_envelope(bytes)?);
+    check_origin(&mut r, model_identifier, guid)?;
     let code = r.u8()?;
     let phase = Phase::from_code(code).ok_or_else(|| format!("serialized state: unknown phase {code}"))?;
     let core = Core {
@@ -142,6 +168,7 @@ pub(crate) fn deserialize<M: CoSimModel>(model_identifier: &str, guid: &str, byt
         last_successful_time: r.f64()?,
         terminate_requested: r.bool()?,
     };
+    check_core(&core)?;
     let mut model = ByteReader::new(r.bytes()?);
     r.finish()?;
     let state = M::read_state(&mut model)?;

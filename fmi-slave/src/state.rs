@@ -87,6 +87,9 @@ pub const TERMINATE: Mask = Mask::of(&[StepComplete, StepFailed]);
 /// fmi2Reset and the six FMU-state functions (spec 2.1.8).
 pub const RESET: Mask =
     Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+/// The phases an FMU state can be saved in (those of [`RESET`] that are ever entered), and so
+/// the only ones a restored state may carry.
+pub const RESTORABLE: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
 /// fmi2Get{Real,Integer,Boolean,String} and fmi2GetDirectionalDerivative.
 pub const GET: Mask = Mask::of(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
 /// fmi2Set{Real,Integer,Boolean,String} and fmi2SetRealInputDerivatives; which variables

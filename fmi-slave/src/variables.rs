@@ -6,7 +6,7 @@
 //! value costs a table load and a few comparisons. A refused one takes the slow path through
 //! [`VarInfo`], which words the reason.
 
-use model_description::{Causality, Initial, ModelDescription, VarType, Variability, VariableKind};
+use model_description::{readable, Causality, Initial, ModelDescription, VarType, Variability, VariableKind};
 
 use crate::state::{self, Mask, Phase};
 
@@ -291,7 +291,7 @@ impl VariableIndex {
         if !value.is_finite() {
             return Err(format!("variable '{}': {value} is not a finite number", v.name));
         }
-        Self::check_range(v, value, &value)
+        Self::check_range(v, value, &readable(value))
     }
 
     /// An Integer value must be inside `[min, max]`.
@@ -305,7 +305,7 @@ impl VariableIndex {
         if !(below || above) {
             return Ok(());
         }
-        let bound = |b: Option<f64>, none: &str| b.map_or(none.to_owned(), |x| x.to_string());
+        let bound = |b: Option<f64>, none: &str| b.map_or(none.to_owned(), readable);
         Err(format!(
             "variable '{}': {shown} is outside its range [{}, {}]",
             v.name,

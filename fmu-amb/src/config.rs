@@ -10,6 +10,8 @@
 
 use std::fmt;
 
+use fmi_slave::model_description::readable;
+
 /// Control law of the controller (the paper's PID, section D, or force-law control, section E).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControlMode {
@@ -191,11 +193,16 @@ fn err(field: impl Into<String>, value: impl fmt::Display, allowed: impl Into<St
     ConfigError { field: field.into(), value: value.to_string(), allowed: allowed.into() }
 }
 
+/// The error of a number, written as a person reads it.
+fn bad(field: impl Into<String>, value: f64, allowed: impl Into<String>) -> ConfigError {
+    err(field, readable(value), allowed)
+}
+
 fn finite(field: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(err(field, v, "a finite number"))
+        Err(bad(field, v, "a finite number"))
     }
 }
 
@@ -203,7 +210,7 @@ fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(err(field, v, "0 < value < inf"))
+        Err(bad(field, v, "0 < value < inf"))
     }
 }
 
@@ -222,7 +229,7 @@ fn fault_time(field: &str, t: f64) -> Result<(), ConfigError> {
     if t.is_finite() {
         Ok(())
     } else {
-        Err(err(field, t, "a finite time (s); leave the fault out for none"))
+        Err(bad(field, t, "a finite time (s); leave the fault out for none"))
     }
 }
 
@@ -232,10 +239,10 @@ impl ChannelConfig {
         validate_pid(&format!("{p}.pid"), &self.pid)?;
         validate_law(&format!("{p}.force_law"), &self.force_law)?;
         if !(self.i0.is_finite() && self.i0 >= 0.0) {
-            return Err(err(format!("{p}.i0"), self.i0, "0 <= i0 < inf (A)"));
+            return Err(bad(format!("{p}.i0"), self.i0, "0 <= i0 < inf (A)"));
         }
         if !(self.imax.is_finite() && self.imax > self.i0) {
-            return Err(err(format!("{p}.imax"), self.imax, format!("i0 = {} < imax < inf (A)", self.i0)));
+            return Err(bad(format!("{p}.imax"), self.imax, format!("i0 = {} < imax < inf (A)", readable(self.i0))));
         }
         positive(&format!("{p}.magnet.g_m"), self.magnet.g_m)?;
         positive(&format!("{p}.magnet.l0"), self.magnet.l0)?;
@@ -294,7 +301,7 @@ impl ControllerConfig {
                 return Err(err(format!("{p}.name"), format!("{:?}", b.name), "a name not used by another bearing"));
             }
             if !(b.t0.is_finite() && b.t0 >= 0.0) {
-                return Err(err(format!("{p}.t0"), b.t0, "0 <= t0 < inf (s)"));
+                return Err(bad(format!("{p}.t0"), b.t0, "0 <= t0 < inf (s)"));
             }
             match &b.axes {
                 BearingAxes::Radial { y, z } => {

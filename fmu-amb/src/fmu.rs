@@ -35,9 +35,11 @@ use fmi_slave::bytes::{ByteReader, ByteWriter};
 use fmi_slave::model_description::{
     Causality, DefaultExperiment, DescriptionError, ModelDescription, ScalarVariable, UnitDefinition, Variability,
 };
+use fmi_slave::model_description::readable;
 use fmi_slave::{CoSimModel, LogSink, Refused, StepOutcome};
 
 use crate::config::*;
+use crate::controller::sampler::latest_time;
 use crate::controller::Controller;
 
 /// The model identifier (it names the shared library: `fmu_amb.so` / `.dll` / `.dylib`).
@@ -164,6 +166,49 @@ impl Draft {
 
     fn channel(&self, i: usize) -> &ChannelConfig {
         channels(&self.bearings)[i]
+    }
+
+    /// The channel names `<bearing>.<axis>` in channel order (they prefix the variable names).
+    fn channel_names(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        for b in &self.bearings {
+            match b.axes {
+                BearingAxes::Radial { .. } => {
+                    v.push(format!("{}.y", b.name));
+                    v.push(format!("{}.z", b.name));
+                }
+                BearingAxes::Axial { .. } => v.push(format!("{}.x", b.name)),
+            }
+        }
+        v
+    }
+
+    /// Whether `other` describes the same machine: the same bearings and channels with the same
+    /// magnets and feed-forward (what the machine file fixes and no variable sets).
+    fn check_same_machine(&self, other: &Draft) -> Result<(), String> {
+        let kinds = |d: &Draft| d.bearings.iter().map(|b| (b.name.clone(), matches!(b.axes, BearingAxes::Axial { .. }))).collect::<Vec<_>>();
+        if kinds(self) != kinds(other) {
+            return Err("its bearings are not this machine's".to_owned());
+        }
+        let fixed = |d: &Draft| channels(&d.bearings).into_iter().map(|c| (c.magnet, c.feed_forward)).collect::<Vec<_>>();
+        if fixed(self) != fixed(other) {
+            return Err("its magnet constants or feed-forward are not this machine's".to_owned());
+        }
+        Ok(())
+    }
+
+    /// I0 below Imax on every channel, the refusal naming both variables and their values.
+    fn check_currents(&self) -> Result<(), String> {
+        for (name, c) in self.channel_names().iter().zip(channels(&self.bearings)) {
+            if !(c.i0 < c.imax) {
+                return Err(format!(
+                    "{name}.I0 = {} A must be below {name}.Imax = {} A (set Imax first, or both in one call)",
+                    readable(c.i0),
+                    readable(c.imax)
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn channel_mut(&mut self, i: usize) -> &mut ChannelConfig {
@@ -416,7 +461,7 @@ pub struct Table {
 }
 
 /// The sampling periods the controller accepts (s).
-const T2_RANGE: (f64, f64) = (1e-7, 1.0);
+const T2_RANGE: (f64, f64) = machine::SAMPLING_PERIOD_RANGE;
 
 /// The most samples one fmi2DoStep may take, so that every call returns in bounded time (about
 /// 0.03 s of computing for the test stand's five channels); a longer communication step is
@@ -528,19 +573,7 @@ pub fn build(draft: &Draft, model_identifier: &str, guid: &str) -> Result<(Model
                 .describe("sampling offset t0 of this bearing: samples at t0 + k T2"),
         );
     }
-    let names: Vec<String> = {
-        let mut v = Vec::new();
-        for b in &draft.bearings {
-            match b.axes {
-                BearingAxes::Radial { .. } => {
-                    v.push(format!("{}.y", b.name));
-                    v.push(format!("{}.z", b.name));
-                }
-                BearingAxes::Axial { .. } => v.push(format!("{}.x", b.name)),
-            }
-        }
-        v
-    };
+    let names = draft.channel_names();
     for (i, chname) in names.iter().enumerate() {
         for (q, suffix, caus, var, unit, text) in CHAN_REALS {
             let n = reals.len();
@@ -636,11 +669,15 @@ impl AmbFmu {
         Ok(())
     }
 
-    /// fmi2DoStep without the log. The first inexact sampling of each channel gives a Warning.
+    /// fmi2DoStep without the log. The first inexact sampling of each channel gives a Warning;
+    /// a step that would end beyond the latest resolvable time ([`latest_time`]) terminates.
     pub fn step(&mut self, t: f64, h: f64) -> StepOutcome {
         let Some(ctl) = self.state.controller.as_mut() else {
             return StepOutcome::Error("fmi2DoStep before initialization".into());
         };
+        if let Err(e) = check_start_time(t + h, ctl.t2()) {
+            return StepOutcome::Terminate { message: format!("the step's end: {e}"), last_successful_time: t };
+        }
         if let Err(e) = ctl.do_step(t, h) {
             return StepOutcome::Error(e.to_string());
         }
@@ -798,6 +835,21 @@ impl AmbFmu {
     }
 }
 
+/// A start time the sampler resolves with the period `t2` ([`latest_time`]), or why not.
+fn check_start_time(start_time: f64, t2: f64) -> Result<(), String> {
+    let latest = latest_time(t2);
+    if start_time.is_finite() && start_time.abs() <= latest {
+        return Ok(());
+    }
+    Err(format!(
+        "start time {} s is beyond {} s, the latest time at which T2 = {} s is resolved (where the spacing of \
+         doubles reaches the sampler's tolerance of 1e-6 T2)",
+        readable(start_time),
+        readable(latest),
+        readable(t2)
+    ))
+}
+
 /// The refusal of a reference that names no Real.
 #[cold]
 fn no_real(vr: u32) -> String {
@@ -825,13 +877,40 @@ impl CoSimModel for AmbFmu {
         AmbFmu::new(&cfg, MODEL_IDENTIFIER, &guid(&bytes))
     }
 
+    fn guid_of(resources: &Path) -> Result<String, String> {
+        let file = resources.join(machine::RESOURCE_FILE);
+        std::fs::read(&file).map(|bytes| guid(&bytes)).map_err(|e| format!("cannot read {}: {e}", file.display()))
+    }
+
     fn description(&self) -> &ModelDescription {
         &self.md
     }
 
     fn setup_experiment(&mut self, start_time: f64, _stop: Option<f64>, _tol: Option<f64>) -> Result<(), String> {
+        // T2 may still be set: refuse here what no T2 resolves, at initialization what this one does not.
+        check_start_time(start_time, T2_RANGE.1)?;
         self.state.start_time = start_time;
         Ok(())
+    }
+
+    /// I0 < Imax per channel, the start time within the reach of T2, then every rule of
+    /// [`ControllerConfig::new`].
+    fn check_parameters(&self) -> Result<(), String> {
+        let d = &self.state.draft;
+        d.check_currents()?;
+        check_start_time(self.state.start_time, d.t2)?;
+        d.config().map(drop).map_err(|e| e.to_string())
+    }
+
+    /// The same machine, a start time the sampler resolves, and a controller whose channels
+    /// can continue at `time`.
+    fn check_state(&self, state: &AmbState, time: f64) -> Result<(), String> {
+        self.state.draft.check_same_machine(&state.draft)?;
+        check_start_time(state.start_time, state.draft.t2)?;
+        match &state.controller {
+            Some(ctl) => ctl.check_restored(time),
+            None => Ok(()),
+        }
     }
 
     fn exit_initialization_mode(&mut self, _log: &LogSink<'_>) -> Result<(), String> {
@@ -942,6 +1021,7 @@ impl CoSimModel for AmbFmu {
     fn read_state(input: &mut ByteReader<'_>) -> Result<AmbState, String> {
         let draft = Draft::read(input)?;
         let start_time = input.f64()?;
+        check_start_time(start_time, draft.t2)?;
         let controller = if input.bool()? {
             let bytes = input.bytes()?;
             let cfg = draft.config().map_err(|e| e.to_string())?;

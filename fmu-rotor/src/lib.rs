@@ -10,6 +10,7 @@
 //! The shared library is the crate in `export/`, which only invokes `export_fmi2!`.
 
 pub mod plant;
+mod restore;
 pub mod state;
 pub mod variables;
 
@@ -61,8 +62,9 @@ pub const JOINT_CHANGE_LIMIT: f64 = 2.0;
 
 /// The most mechanical steps of `integrator.max_step` one fmi2DoStep may take, so that every call
 /// returns in bounded time: 2 s of rotor time at the default 100 us, about 0.1 s of computing for
-/// the test stand away from its retainers (a step near a retainer is split at most 1000-fold).
-/// A longer communication step is refused with fmi2Error; the instance stays usable.
+/// the test stand away from its retainers. A longer communication step is refused with fmi2Error;
+/// the instance stays usable. Near a retainer a step is split further; the parts of all steps of
+/// one call are bounded by [`plant::integrator::MAX_PARTS_PER_CALL`].
 pub const MAX_STEPS_PER_CALL: f64 = 20_000.0;
 
 impl RotorFmu {
@@ -166,6 +168,8 @@ impl RotorFmu {
             return Err(plant::integrator::StepFailure { time: current_time, message: format!("the restored state's modal model could not be rebuilt: {e}") });
         }
         let t_end = current_time + step_size;
+        restore::check_time(&self.plant, "the step's end", t_end)
+            .map_err(|message| plant::integrator::StepFailure { time: current_time, message })?;
         let ramp = self.state.config.prescribed.then(|| SpeedRamp {
             t0: current_time,
             t1: t_end,
@@ -340,11 +344,38 @@ impl CoSimModel for RotorFmu {
         RotorFmu::new(&bytes, machine)
     }
 
+    fn guid_of(resources: &Path) -> Result<String, String> {
+        let file = resources.join(machine::RESOURCE_FILE);
+        std::fs::read(&file).map(|bytes| guid(&bytes)).map_err(|e| format!("cannot read {}: {e}", file.display()))
+    }
+
+    /// The lengths of this machine (against the plant the state's fixed parameters give), every
+    /// evolving number finite, and once initialized the plant's time and clocks at `time`.
+    fn check_state(&self, state: &RotorState, time: f64) -> Result<(), String> {
+        restore::check_time(&self.plant, "the state's start time", state.start_time)?;
+        let rebuilt;
+        let plant = if state.config.with_axis_failures_of(&self.built_for) == self.built_for {
+            &self.plant
+        } else {
+            rebuilt = build_plant(&self.machine, &state.config)?;
+            &rebuilt
+        };
+        let mut reference = RotorState::initial(plant, &self.machine, Config::defaults(&self.machine));
+        reference.plant = plant.initial_state(time, 0.0);
+        restore::check_lengths(state, &reference)?;
+        restore::check_finite(state)?;
+        if state.initialized {
+            restore::check_clocks(plant, &state.plant, time)?;
+        }
+        Ok(())
+    }
+
     fn description(&self) -> &ModelDescription {
         &self.md
     }
 
     fn setup_experiment(&mut self, start_time: f64, _stop: Option<f64>, _tolerance: Option<f64>) -> Result<(), String> {
+        restore::check_time(&self.plant, "startTime", start_time)?;
         self.state.start_time = start_time;
         Ok(())
     }

@@ -39,6 +39,14 @@ fn guid_mismatch_is_rejected() {
 }
 
 #[test]
+fn the_guid_is_checked_before_the_model_is_built() {
+    let host = Host::with_resources("unbuildable", "resources", spring::UNBUILDABLE);
+    let foreign = CString::new(spring::description(b"another machine").guid).expect("guid");
+    instantiate_fails(&host, c"a", FMI2_CO_SIMULATION, &foreign, &host.uri(), "GUID mismatch");
+    instantiate_fails(&host, c"a", FMI2_CO_SIMULATION, &host.guid, &host.uri(), "cannot be built");
+}
+
+#[test]
 fn model_exchange_is_rejected() {
     let host = Host::new();
     instantiate_fails(&host, c"a", FMI2_MODEL_EXCHANGE, &host.guid, &host.uri(), "fmi2ModelExchange");

@@ -4,6 +4,7 @@
 //! The Integer input `fault` makes the next step discard, terminate, fail, fail fatally or
 //! panic, to drive the state machine.
 
+use std::cell::Cell;
 use std::path::Path;
 
 use fmi_slave::bytes::{ByteReader, ByteWriter};
@@ -32,6 +33,9 @@ pub const VR_FORCING: u32 = 12;
 pub const VR_LABEL: u32 = 13;
 pub const VR_ZETA: u32 = 14;
 
+/// The start of a resource file [`Spring::instantiate`] refuses.
+pub const UNBUILDABLE: &[u8] = b"unbuildable";
+
 /// The longest step one fmi2DoStep of the fixture takes (s).
 pub const MAX_STEP: f64 = 1000.0;
 
@@ -41,10 +45,20 @@ pub const FAULT_ERROR: i32 = 3;
 pub const FAULT_FATAL: i32 = 4;
 pub const FAULT_PANIC: i32 = 5;
 
+/// The GUID of the fixture with the resource file's bytes.
+fn guid(resource: &[u8]) -> String {
+    fmi_slave::guid(MODEL_IDENTIFIER, resource, env!("CARGO_PKG_VERSION"))
+}
+
+/// The bytes of the resource file in `resources`.
+fn resource(resources: &Path) -> Result<Vec<u8>, String> {
+    let file = resources.join(RESOURCE_FILE);
+    std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))
+}
+
 /// The table, from the resource bytes (as the rotor FMU builds its own from machine.toml).
 pub fn description(resource: &[u8]) -> ModelDescription {
-    let guid = fmi_slave::guid(MODEL_IDENTIFIER, resource, env!("CARGO_PKG_VERSION"));
-    let mut md = ModelDescription::new("Spring", MODEL_IDENTIFIER, &guid);
+    let mut md = ModelDescription::new("Spring", MODEL_IDENTIFIER, &guid(resource));
     md.unit_definitions = vec![
         UnitDefinition::si("kg", [1, 0, 0, 0, 0, 0, 0, 0]),
         UnitDefinition::si("N/m", [1, 0, -2, 0, 0, 0, 0, 0]),
@@ -76,6 +90,40 @@ pub fn description(resource: &[u8]) -> ModelDescription {
     md
 }
 
+thread_local! {
+    /// The fixture states alive on this thread (each test runs on its own thread).
+    static LIVE: Cell<usize> = const { Cell::new(0) };
+}
+
+/// The number of the fixture's states alive on this thread: every copy the generic layer keeps
+/// (the instance's, its reset copy, the FMU states) counts one.
+pub fn live_states() -> usize {
+    LIVE.with(Cell::get)
+}
+
+/// A member of every state that counts itself in [`live_states`].
+#[derive(Debug, PartialEq)]
+pub struct Tracked;
+
+impl Tracked {
+    fn new() -> Tracked {
+        LIVE.with(|n| n.set(n.get() + 1));
+        Tracked
+    }
+}
+
+impl Clone for Tracked {
+    fn clone(&self) -> Tracked {
+        Tracked::new()
+    }
+}
+
+impl Drop for Tracked {
+    fn drop(&mut self) {
+        LIVE.with(|n| n.set(n.get() - 1));
+    }
+}
+
 /// Everything that evolves or can be set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpringState {
@@ -91,6 +139,7 @@ pub struct SpringState {
     pub fault: i32,
     pub forcing: bool,
     pub label: String,
+    pub tracked: Tracked,
 }
 
 pub struct Spring {
@@ -112,6 +161,7 @@ fn start_state() -> SpringState {
         fault: 0,
         forcing: true,
         label: "spring".to_owned(),
+        tracked: Tracked::new(),
     }
 }
 
@@ -169,10 +219,29 @@ impl Spring {
 impl CoSimModel for Spring {
     type State = SpringState;
 
+    /// Refuses a resource file that begins with [`UNBUILDABLE`], as a model that cannot be built.
     fn instantiate(resources: &Path) -> Result<Self, String> {
-        let file = resources.join(RESOURCE_FILE);
-        let bytes = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+        let bytes = resource(resources)?;
+        if bytes.starts_with(UNBUILDABLE) {
+            return Err("the resource file describes a model that cannot be built".to_owned());
+        }
         Ok(Spring { md: description(&bytes), s: start_state() })
+    }
+
+    fn guid_of(resources: &Path) -> Result<String, String> {
+        Ok(guid(&resource(resources)?))
+    }
+
+    /// The evolving position and velocity finite, the step count not negative (the parameters
+    /// and inputs are checked by the generic layer).
+    fn check_state(&self, state: &SpringState, _time: f64) -> Result<(), String> {
+        if !(state.x.is_finite() && state.v.is_finite()) {
+            return Err(format!("position {} and velocity {} must be finite", state.x, state.v));
+        }
+        if state.steps < 0 {
+            return Err(format!("step count {} is negative", state.steps));
+        }
+        Ok(())
     }
 
     fn description(&self) -> &ModelDescription {
@@ -319,6 +388,7 @@ impl CoSimModel for Spring {
             fault: r.i32()?,
             forcing: r.bool()?,
             label: r.string()?,
+            tracked: Tracked::new(),
         })
     }
 }

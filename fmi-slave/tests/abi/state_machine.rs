@@ -79,7 +79,8 @@ fn drive(fmu: &Fmu<'_>, to: S) {
     }
 }
 
-/// A state and its serialized bytes from a separate instance, for the state functions.
+/// The FMU-state arguments: a state the instance under test took right after instantiation
+/// (FMU states belong to the instance that took them), and the serialized bytes of another one.
 struct Donor {
     state: fmi2FMUstate,
     bytes: Vec<u8>,
@@ -181,11 +182,13 @@ fn every_function_in_every_state() {
     let donor_fmu = host.fmu("donor");
     donor_fmu.init();
     let state = donor_fmu.get_state();
-    let donor = Donor { state, bytes: donor_fmu.serialize(state) };
+    let bytes = donor_fmu.serialize(state);
+    donor_fmu.free_state(state);
     let mut failures = Vec::new();
     for func in FUNCTIONS {
         for s in ALL {
             let fmu = host.fmu("under-test");
+            let donor = Donor { state: fmu.get_state(), bytes: bytes.clone() };
             drive(&fmu, s);
             host.clear();
             let status = call(func, &fmu, &donor);
@@ -201,7 +204,6 @@ fn every_function_in_every_state() {
             }
         }
     }
-    donor_fmu.free_state(donor.state);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 

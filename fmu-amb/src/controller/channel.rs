@@ -227,6 +227,47 @@ impl ChannelState {
             warning_pending: false,
         }
     }
+
+    /// Whether a restored state can continue at the communication point `t`: every number
+    /// finite, and the clock where a run reaching `t` leaves it (the instants of the next update
+    /// and sample those [`Sampler::start`] gives for `t`, within one instant), so that the next
+    /// step processes only its own instants.
+    pub fn check(&self, p: &ChannelParams, t: f64) -> Result<(), String> {
+        let inexact = self.inexact.map_or([0.0; 3], |w| [w.t_k, w.t, w.h]);
+        let numbers = [
+            self.y_s,
+            self.excitation,
+            self.y_last,
+            self.y_before_last,
+            self.excitation_last,
+            self.sum,
+            self.pid.a_pr,
+            self.pid.b_dif,
+            self.pid.c_int,
+            self.law.k_d,
+            self.law.d_d,
+            self.stuck_value,
+            self.out.y_used,
+            self.out.i_star,
+            self.out.i_cc_plus,
+            self.out.i_cc_minus,
+        ];
+        if numbers.iter().chain(&inexact).any(|x| !x.is_finite()) {
+            return Err("a number of the channel's state is not finite".to_owned());
+        }
+        let expected = p.sampler.start(t);
+        let SamplerState { next_update, next_sample } = self.clock;
+        let near = next_sample.abs_diff(expected.next_sample) <= 1;
+        let ordered = next_update == next_sample || next_update == next_sample.wrapping_add(1);
+        if !(near && ordered) {
+            return Err(format!(
+                "its clock (next update {next_update}, next sample {next_sample}) does not belong to the time {} (next sample {})",
+                fmi_slave::model_description::readable(t),
+                expected.next_sample
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// One channel.

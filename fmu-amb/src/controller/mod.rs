@@ -33,6 +33,7 @@ pub use force_law::MagnetPair;
 
 use crate::config::{ControllerConfig, ForceLawGains, PidGains};
 use channel::CHANNEL_STATE_WORDS;
+use fmi_slave::model_description::readable;
 use std::fmt;
 
 const STATE_MAGIC: u64 = u64::from_le_bytes(*b"AMBCTRL\0");
@@ -81,7 +82,7 @@ pub struct StepError {
 
 impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "do_step(t = {}, h = {}): t and h must be finite and h >= 0", self.t, self.h)
+        write!(f, "do_step(t = {}, h = {}): t and h must be finite and h >= 0", readable(self.t), readable(self.h))
     }
 }
 
@@ -176,6 +177,15 @@ impl Controller {
         Ok(())
     }
 
+    /// Whether a restored controller can continue at the communication point `t`
+    /// ([`channel::ChannelState::check`] of every channel); the error names the channel.
+    pub fn check_restored(&self, t: f64) -> Result<(), String> {
+        for (name, ch) in self.names.iter().zip(&self.channels) {
+            ch.state.check(&ch.params, t).map_err(|e| format!("controller channel {name}: {e}"))?;
+        }
+        Ok(())
+    }
+
     /// True when some channel has a warning not yet taken.
     pub fn has_warning(&self) -> bool {
         self.channels.iter().any(|c| c.state.warning_pending)
@@ -199,11 +209,11 @@ impl Controller {
              the input held over the step (its value at {}) is used. Use a communication step that \
              divides T2 = {} and the bearing's t0 for exact sampling (reported once per channel).",
             self.names[channel],
-            w.t_k,
-            w.t,
-            w.t + w.h,
-            w.t,
-            self.t2
+            readable(w.t_k),
+            readable(w.t),
+            readable(w.t + w.h),
+            readable(w.t),
+            readable(self.t2)
         )
     }
 

@@ -24,6 +24,13 @@
 /// Relative time tolerance (times T2) used to match instants with communication points.
 pub const TIME_TOL_REL: f64 = 1e-6;
 
+/// The latest time |t| (s) at which a clock of period `t2` still resolves its instants within
+/// the tolerance `TIME_TOL_REL * t2` ([`fmi_slave::latest_resolved_time`]: 4.5e5 s for T2 =
+/// 100 us); a start time or a step end beyond it is refused.
+pub fn latest_time(t2: f64) -> f64 {
+    fmi_slave::latest_resolved_time(t2)
+}
+
 /// Fixed sampling clock of one bearing.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sampler {
@@ -71,21 +78,27 @@ impl Sampler {
     }
 
     /// The clock at the start time: updates at instants <= t_start are taken as done (the initial
-    /// outputs stand for them); the first sample is the first instant >= t_start.
+    /// outputs stand for them); the first sample is the first instant >= t_start. Bounded work
+    /// for any `t_start`: the estimate from one division is corrected by at most two instants
+    /// either way, which is exact for |t_start| up to [`latest_time`].
     pub fn start(&self, t_start: f64) -> SamplerState {
-        // First k with t_k >= t_start - tol (k >= 0).
+        // First k with t_k >= t_start - tol (k >= 0); the float-to-integer cast saturates.
         let mut k = if t_start - self.tol <= self.t0 {
             0
         } else {
             ((t_start - self.t0) / self.t2).floor().max(0.0) as u64
         };
-        while k > 0 && self.instant(k - 1) >= t_start - self.tol {
-            k -= 1;
+        for _ in 0..2 {
+            if k > 0 && self.instant(k - 1) >= t_start - self.tol {
+                k -= 1;
+            }
         }
-        while self.instant(k) < t_start - self.tol {
-            k += 1;
+        for _ in 0..2 {
+            if self.instant(k) < t_start - self.tol {
+                k = k.saturating_add(1);
+            }
         }
-        let next_update = if self.instant(k) <= t_start + self.tol { k + 1 } else { k };
+        let next_update = if self.instant(k) <= t_start + self.tol { k.saturating_add(1) } else { k };
         SamplerState { next_update, next_sample: k }
     }
 
@@ -151,6 +164,20 @@ mod tests {
             e,
             vec![Event::Update { k: 0, t_k: 0.25e-4 }, Event::Sample { k: 0, t_k: 0.25e-4, exact: false }]
         );
+    }
+
+    #[test]
+    fn the_clock_starts_in_bounded_time_at_any_start_time() {
+        let s = Sampler::new(0.0, 1e-4);
+        let latest = latest_time(1e-4);
+        assert!((latest - 1e-10 / f64::EPSILON).abs() < 1e-6 * latest, "4.5e5 s for T2 = 100 us: {latest}");
+        let k = (latest / 1e-4).floor();
+        let at_latest = s.start(k * 1e-4);
+        assert!((at_latest.next_sample as f64 - k).abs() <= 1.0, "{at_latest:?} near instant {k}");
+        for t in [2e15, 1e300, f64::MAX, f64::INFINITY, -1e300] {
+            let st = s.start(t);
+            assert!(st.next_update <= st.next_sample.saturating_add(1), "{t}: {st:?}");
+        }
     }
 
     #[test]

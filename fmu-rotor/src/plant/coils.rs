@@ -115,7 +115,7 @@ fn is_linear(p: &Plant, bearing: usize) -> bool {
 }
 
 /// The clock period of a bearing whose magnets switch on an amplifier clock.
-fn clock_of(p: &Plant, bearing: usize) -> Option<f64> {
+pub(crate) fn clock_of(p: &Plant, bearing: usize) -> Option<f64> {
     let amplified = p.magnet(p.bearing_magnets(bearing).start).1.is_some();
     p.clocks[bearing].filter(|_| amplified && !is_linear(p, bearing))
 }

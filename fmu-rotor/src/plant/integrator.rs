@@ -25,6 +25,8 @@
 //! Nothing allocates: the per-step buffers live in [`Work`], with the trigonometric factors of the
 //! last step length cached.
 
+use fmi_slave::model_description::readable;
+
 use super::linear_flow::FlowCache;
 use super::retainer::Contact;
 use super::{dot, AxisLaw, Inputs, Plant, State, Tunables};
@@ -289,9 +291,32 @@ fn coils_and_sensors_outputs(p: &Plant, s: &State, inp: &Inputs, w: &mut Work) {
     }
 }
 
-/// Advances the state to `t_end`.
+/// The most step parts one [`advance`] takes: mechanical steps and their refinements near the
+/// retainers together (each part costs 1 to 3 us on the example machines, so a call returns
+/// within about a second). Beyond it the step stops where it is with a [`StepFailure`], which the
+/// FMU reports as fmi2Discard with the time reached.
+pub const MAX_PARTS_PER_CALL: usize = 400_000;
+
+/// The failure of a step that needs more than [`MAX_PARTS_PER_CALL`] parts.
+#[cold]
+fn too_much_work(s: &State, t_end: f64, h: f64) -> StepFailure {
+    StepFailure {
+        time: s.time,
+        message: format!(
+            "the communication step to t = {} s needs more than {MAX_PARTS_PER_CALL} internal steps (mechanical steps of \
+             {} s, refined near the retainers in contact); stopped at t = {} s: take shorter communication steps or a \
+             smaller integrator.max_step",
+            readable(t_end),
+            readable(h),
+            readable(s.time)
+        ),
+    }
+}
+
+/// Advances the state to `t_end`, in at most [`MAX_PARTS_PER_CALL`] step parts.
 pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Option<SpeedRamp>, t_end: f64, w: &mut Work) -> Result<(), StepFailure> {
     let tolerance = 1e-9 * (t_end - s.time).abs().max(1e-12);
+    let mut budget = MAX_PARTS_PER_CALL;
     while s.time < t_end - tolerance {
         // Equal steps over the span to the communication point or to the next axis failure
         // (which changes the linear flow), all of the same length so that the flows' factors
@@ -305,6 +330,7 @@ pub fn advance(p: &Plant, s: &mut State, inp: &Inputs, tun: &Tunables, ramp: Opt
         let h = w.steady_step(span / steps as f64, span_end);
         for _ in 0..steps {
             let parts = contact_refinement(p, s, h, w);
+            budget = budget.checked_sub(parts).ok_or_else(|| too_much_work(s, t_end, h))?;
             for part in 0..parts {
                 if part > 0 {
                     record_start(p, s, w);
@@ -382,8 +408,11 @@ fn all_finite(values: &[f64]) -> bool {
     lanes.iter().sum::<f64>() + tail == 0.0
 }
 
+/// The state after a step part: every component finite (modal, coils, sensors, axial, spin), the
+/// radial displacements inside the magnets' gaps.
 fn check_state(p: &Plant, s: &State, w: &Work) -> Result<(), StepFailure> {
-    let finite = [&s.a, &s.b, &s.va, &s.vb, &s.flux].iter().all(|v| all_finite(v)) && s.speed.is_finite();
+    let vectors = [&s.a[..], &s.b, &s.va, &s.vb, &s.flux, &s.sensor, &s.last_error, s.axial.as_flattened()];
+    let finite = vectors.iter().all(|v| all_finite(v)) && [s.speed, s.angle, s.pending_turn].iter().all(|x| x.is_finite());
     if !finite {
         return Err(StepFailure { time: s.time, message: "the rotor state is no longer finite (a diverging simulation)".into() });
     }

@@ -1,0 +1,63 @@
+//! Panics inside an fmi2 call: stopped at the ABI boundary and reported through the master's
+//! logger, with their source location, instead of the standard library's report on the host's
+//! stderr.
+//!
+//! The process has one panic hook. The first fmi2 call installs one that stays silent for a
+//! panic raised inside an fmi2 call of this library on the same thread (a thread-local flag,
+//! set for the duration of the call, says so) and hands every other panic to the hook that
+//! was installed before, so the host's own panics are reported as they were.
+
+use std::any::Any;
+use std::cell::{Cell, RefCell};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Once;
+
+thread_local! {
+    /// Whether this thread is inside an fmi2 call of this library.
+    static INSIDE: Cell<bool> = const { Cell::new(false) };
+    /// Where the last silenced panic of this thread was raised.
+    static LOCATION: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+static HOOK: Once = Once::new();
+
+fn install_hook() {
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if INSIDE.with(Cell::get) {
+                let at = info.location().map(|l| format!("{}:{}", l.file(), l.line()));
+                LOCATION.with(|slot| *slot.borrow_mut() = at);
+            } else {
+                previous(info);
+            }
+        }));
+    });
+}
+
+fn payload_text(payload: &(dyn Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_owned()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "(no message)".to_owned()
+    }
+}
+
+/// Runs `body`, turning a panic into its message and location ("the model panicked: ... at
+/// file:line"), reported by nothing else.
+pub(crate) fn guarded<R>(body: impl FnOnce() -> R) -> Result<R, String> {
+    install_hook();
+    let outer = INSIDE.with(|inside| inside.replace(true));
+    let outcome = catch_unwind(AssertUnwindSafe(body));
+    INSIDE.with(|inside| inside.set(outer));
+    outcome.map_err(|payload| {
+        let at = LOCATION.with(|slot| slot.borrow_mut().take());
+        let text = payload_text(payload.as_ref());
+        match at {
+            Some(at) => format!("the model panicked: {text} (at {at})"),
+            None => format!("the model panicked: {text}"),
+        }
+    })
+}
