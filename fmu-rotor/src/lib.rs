@@ -352,6 +352,7 @@ impl CoSimModel for RotorFmu {
     /// The lengths of this machine (against the plant the state's fixed parameters give), every
     /// evolving number finite, and once initialized the plant's time and clocks at `time`.
     fn check_state(&self, state: &RotorState, time: f64) -> Result<(), String> {
+        restore::check_time(&self.plant, "the state's communication point", time)?;
         restore::check_time(&self.plant, "the state's start time", state.start_time)?;
         let rebuilt;
         let plant = if state.config.with_axis_failures_of(&self.built_for) == self.built_for {

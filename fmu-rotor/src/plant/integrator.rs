@@ -292,10 +292,10 @@ fn coils_and_sensors_outputs(p: &Plant, s: &State, inp: &Inputs, w: &mut Work) {
 }
 
 /// The most step parts one [`advance`] takes: mechanical steps and their refinements near the
-/// retainers together (each part costs 1 to 3 us on the example machines, so a call returns
-/// within about a second). Beyond it the step stops where it is with a [`StepFailure`], which the
-/// FMU reports as fmi2Discard with the time reached.
-pub const MAX_PARTS_PER_CALL: usize = 400_000;
+/// retainers together. A part costs up to about 4 us (the RSM bouncing in its retainers), so a
+/// call returns within about a second. Beyond it the step stops where it is with a
+/// [`StepFailure`], which the FMU reports as fmi2Discard with the time reached.
+pub const MAX_PARTS_PER_CALL: usize = 250_000;
 
 /// The failure of a step that needs more than [`MAX_PARTS_PER_CALL`] parts.
 #[cold]
