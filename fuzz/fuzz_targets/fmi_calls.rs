@@ -7,34 +7,47 @@
 //! null, component and FMU-state pointers are live or null, states are freed before their
 //! instance. Everything else is random: the order of the calls, value references (declared or
 //! not), values (NaN, infinities, extremes, plausible ones), times and step sizes, strings,
-//! logging categories, status kinds, serialized states (truncated, extended or with flipped
-//! bytes). libfuzzer-sys turns any panic into a crash, even one the ABI layer would catch.
+//! logging categories, status kinds, start times across every decade, serialized states
+//! (truncated, extended or with flipped bytes) and corrupted states as a forger makes them: numbers
+//! written into the state's bytes, the checksum recomputed, then deserialized, set and stepped.
+//! The FMUs report a panic they catch through the logger only; the harness makes it a crash.
 //!
-//! Findings: a panic, a memory error (AddressSanitizer), a call slower than libFuzzer's timeout,
-//! a logged message that is not a non-empty C string, or a string fmi2GetString returns with
-//! fmi2OK that is not one.
+//! Findings: a panic (in the harness, or one the FMU caught and logged), a memory error
+//! (AddressSanitizer), a call that takes more than [`CALL_SECONDS`] of wall-clock time, a logged
+//! message that is not a non-empty C string, or a string fmi2GetString returns with fmi2OK that
+//! is not one.
 
 #![no_main]
 
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::ptr::{null, null_mut};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
+use std::time::Instant;
 
 use arbitrary::Arbitrary;
 use fmi_slave::abi::{self, fmi2Component, fmi2FMUstate, fmi2String, CallbackFunctions, Logger, FMI2_CO_SIMULATION};
 use fmi_slave::{CoSimModel, Status};
 use libfuzzer_sys::fuzz_target;
 
-/// A number: one of the values that break things, or anything.
+/// The longest wall-clock time one fmi2 call may take (s).
+const CALL_SECONDS: f64 = 1.0;
+
+/// A number: one of the values that break things, a power of ten (start times and step sizes
+/// over every decade, either sign), or anything.
 #[derive(Arbitrary, Debug, Clone, Copy)]
 enum Num {
     Special(u8),
     Scaled(i16),
+    Decade(i8, bool),
     Any(f64),
 }
 
-const SPECIAL: [f64; 16] = [
+const SPECIAL: [f64; 20] = [
+    2e15,
+    4.5e5,
+    1e9,
+    -1e6,
     0.0,
     -0.0,
     f64::NAN,
@@ -58,6 +71,7 @@ impl Num {
         match self {
             Num::Special(i) => SPECIAL[i as usize % SPECIAL.len()],
             Num::Scaled(i) => i as f64 * 1e-5,
+            Num::Decade(e, negative) => (if negative { -1.0 } else { 1.0 }) * 10f64.powi(i32::from(e) % 310),
             Num::Any(x) => x,
         }
     }
@@ -115,12 +129,24 @@ enum Call {
     SetFmuState { slot: u8 },
     FreeFmuState { slot: u8 },
     SerializeRoundTrip { slot: u8, flips: Vec<(u16, u8)>, resize: Option<i16> },
+    CorruptState { slot: u8, edits: Vec<Edit>, step: Num },
     DeserializeGarbage { bytes: Vec<u8> },
     Status { function: u8, kind: c_int, null_value: bool },
     CancelStep,
     DirectionalDerivative,
     InputDerivatives { n: u8 },
     OutputDerivatives { n: u8 },
+}
+
+/// A forger's change to a serialized state (the checksum is recomputed after the changes).
+#[derive(Arbitrary, Debug)]
+enum Edit {
+    /// A number written over the 8 bytes at an offset (a time, a parameter, a length).
+    Number { at: u16, value: Num },
+    /// An integer written over the 8 bytes at an offset (a length or a counter).
+    Count { at: u16, value: u64 },
+    /// One byte changed (a phase, a flag, a tag).
+    Byte { at: u16, xor: u8 },
 }
 
 #[derive(Arbitrary, Debug)]
@@ -140,6 +166,23 @@ unsafe extern "C" fn check_message(_env: *mut c_void, name: fmi2String, _status:
     }
     let text = unsafe { CStr::from_ptr(text) };
     assert!(!text.to_bytes().is_empty(), "the FMU logged an empty message");
+    let text = text.to_string_lossy();
+    if text.contains("the model panicked") {
+        if let Ok(mut caught) = CAUGHT_PANIC.lock() {
+            caught.get_or_insert_with(|| text.into_owned());
+        }
+    }
+}
+
+/// A panic the FMU caught and logged (it reaches no panic hook, so the harness raises it).
+static CAUGHT_PANIC: Mutex<Option<String>> = Mutex::new(None);
+
+/// Raises a panic the FMU caught and logged during the last call.
+fn raise_caught_panic() {
+    let caught = CAUGHT_PANIC.lock().ok().and_then(|mut c| c.take());
+    if let Some(text) = caught {
+        panic!("the FMU caught a panic: {text}");
+    }
 }
 
 type PlainLogger = unsafe extern "C" fn(*mut c_void, fmi2String, Status, fmi2String, fmi2String, *const c_char);
@@ -329,6 +372,7 @@ impl<M: CoSimModel> Harness<M> {
                 Status::Ok
             }
             Call::SerializeRoundTrip { slot, flips, resize } => self.serialize_round_trip(*slot as usize % SLOTS, flips, *resize),
+            Call::CorruptState { slot, edits, step } => self.corrupt_state(*slot as usize % SLOTS, edits, *step),
             Call::DeserializeGarbage { bytes } => self.deserialize_into(SLOTS - 1, bytes),
             Call::Status { function, kind, null_value } => self.status(*function, *kind, *null_value),
             Call::CancelStep => unsafe { abi::cancel_step::<M>(c) },
@@ -392,6 +436,54 @@ impl<M: CoSimModel> Harness<M> {
             bytes.resize((bytes.len() as i64 + r as i64).max(0) as usize, 0xA5);
         }
         self.deserialize_into((slot + 1) % SLOTS, &bytes)
+    }
+
+    /// The serialized bytes of the state in `slot` (or of the current state), none if refused.
+    fn state_bytes(&mut self, slot: usize) -> Option<Vec<u8>> {
+        if self.states[slot].is_null() && self.get_state(slot, false) != Status::Ok {
+            return None;
+        }
+        let mut size = 0usize;
+        if unsafe { abi::serialized_fmu_state_size::<M>(self.c, self.states[slot], &mut size) } != Status::Ok {
+            return None;
+        }
+        let mut bytes = vec![0u8; size];
+        let st = unsafe { abi::serialize_fmu_state::<M>(self.c, self.states[slot], bytes.as_mut_ptr().cast(), size) };
+        (st == Status::Ok).then_some(bytes)
+    }
+
+    /// A forged state: the edits applied to the serialized bytes of `slot`, the checksum
+    /// recomputed; then deserialized, set and stepped from its own communication point, each
+    /// call [`timed`].
+    fn corrupt_state(&mut self, slot: usize, edits: &[Edit], step: Num) -> Status {
+        let Some(mut bytes) = self.state_bytes(slot) else { return Status::Error };
+        const BODY: usize = 8 + 4 + 32;
+        let n = bytes.len();
+        if n <= BODY + 8 {
+            return Status::Error;
+        }
+        for edit in edits {
+            let word = |at: u16| BODY + at as usize % (n - BODY - 8);
+            match *edit {
+                Edit::Number { at, value } => bytes[word(at)..word(at) + 8].copy_from_slice(&value.value().to_le_bytes()),
+                Edit::Count { at, value } => bytes[word(at)..word(at) + 8].copy_from_slice(&value.to_le_bytes()),
+                Edit::Byte { at, xor } => bytes[BODY + at as usize % (n - BODY)] ^= xor,
+            }
+        }
+        let sum = fmi_slave::model_description::checksum(&bytes[BODY..]);
+        bytes[BODY - 32..BODY].copy_from_slice(&sum);
+        let target = (slot + 1) % SLOTS;
+        let st = timed(&"fmi2DeSerializeFMUstate", || self.deserialize_into(target, &bytes));
+        if st != Status::Ok {
+            return st;
+        }
+        let st = timed(&"fmi2SetFMUstate", || unsafe { abi::set_fmu_state::<M>(self.c, self.states[target]) });
+        if st != Status::Ok {
+            return st;
+        }
+        let mut t = 0.0;
+        unsafe { abi::get_real_status::<M>(self.c, fmi_slave::abi::FMI2_LAST_SUCCESSFUL_TIME, &mut t) };
+        timed(&"fmi2DoStep after a forged state", || unsafe { abi::do_step::<M>(self.c, t, step.value(), 0) })
     }
 
     fn deserialize_into(&mut self, slot: usize, bytes: &[u8]) -> Status {
@@ -469,10 +561,20 @@ fn descriptions() -> &'static (Vec<u32>, Vec<u32>) {
     })
 }
 
+/// Runs `call`, asserting it returns within [`CALL_SECONDS`] and raised no panic in the FMU.
+fn timed<R>(what: &dyn std::fmt::Debug, call: impl FnOnce() -> R) -> R {
+    let start = Instant::now();
+    let r = call();
+    let took = start.elapsed().as_secs_f64();
+    assert!(took <= CALL_SECONDS, "{what:?} took {took:.3} s");
+    raise_caught_panic();
+    r
+}
+
 fn drive<M: CoSimModel>(guid: String, vrs: Vec<u32>, calls: &[Call]) {
     let mut h = Harness::<M>::new(guid, vrs);
     for call in calls {
-        h.dispatch(call);
+        timed(call, || h.dispatch(call));
     }
 }
 
