@@ -172,3 +172,23 @@ fn the_warning_about_inexact_samples_reaches_the_logger_whole() {
     }
     assert!(text.contains("(reported once per channel)"));
 }
+
+/// The offset of the model's own bytes (their u64 length) in a controller FMU's serialized
+/// state: after the identifier "fmu_amb" and the 38-character GUID (each with its u64 length),
+/// the phase byte, three times and the terminate flag.
+const MODEL_BYTES: usize = master::BODY + (8 + 7) + (8 + 38) + 1 + 24 + 1;
+
+#[test]
+fn a_controller_state_of_another_machine_is_refused() {
+    let ours = controller(TEST_STAND);
+    ours.init(0.0);
+    let bytes = ours.state_bytes();
+    let theirs = controller(RSM);
+    theirs.init(0.0);
+    let mut spliced = bytes[..MODEL_BYTES].to_vec();
+    spliced.extend_from_slice(&theirs.state_bytes()[MODEL_BYTES..]);
+    master::reseal(&mut spliced);
+    assert_eq!(ours.restore(&spliced), Status::Error);
+    assert!(ours.logged("its bearings are not this machine's"), "{:?}", ours.records());
+    assert_eq!(ours.step(0.0, T2), Status::Ok, "{:?}", ours.records());
+}
