@@ -375,9 +375,8 @@ impl<M: CoSimModel> Instance<M> {
         self.core.terminate_requested
     }
 
-    /// The snapshot behind `handle` if it is one of this instance's live FMU states.
-    #[allow(clippy::mut_from_ref)] // the instance owns its snapshots; one is borrowed at a time
-    fn snapshot(&self, handle: fmi2FMUstate) -> Result<&mut Snapshot<M::State>, Fail> {
+    /// Whether `handle` is one of this instance's live FMU states, or why not.
+    fn check_handle(&self, handle: fmi2FMUstate) -> Result<(), Fail> {
         if handle.is_null() {
             return Err(Fail::Usage("the FMU state is a null pointer".to_owned()));
         }
@@ -386,6 +385,18 @@ impl<M: CoSimModel> Instance<M> {
                 "the pointer is not a live FMU state of this instance (freed, made by another instance, or never an FMU state)".to_owned(),
             ));
         }
+        Ok(())
+    }
+
+    /// The snapshot behind `handle` if it is one of this instance's live FMU states.
+    fn snapshot(&self, handle: fmi2FMUstate) -> Result<&Snapshot<M::State>, Fail> {
+        self.check_handle(handle)?;
+        Ok(unsafe { Snapshot::<M::State>::from_handle(handle) })
+    }
+
+    /// As [`Instance::snapshot`], to change it.
+    fn snapshot_mut(&mut self, handle: fmi2FMUstate) -> Result<&mut Snapshot<M::State>, Fail> {
+        self.check_handle(handle)?;
         Ok(unsafe { Snapshot::<M::State>::from_handle(handle) })
     }
 
@@ -403,9 +414,9 @@ impl<M: CoSimModel> Instance<M> {
             *handle = self.new_snapshot(self.core, self.model.save_state());
             return Ok(Status::Ok);
         }
-        let saved = self.model.save_state();
-        let snap = self.snapshot(*handle)?;
-        snap.core = self.core;
+        let (core, saved) = (self.core, self.model.save_state());
+        let snap = self.snapshot_mut(*handle)?;
+        snap.core = core;
         snap.model = saved;
         Ok(Status::Ok)
     }
@@ -456,7 +467,7 @@ impl<M: CoSimModel> Instance<M> {
         if handle.is_null() {
             return Ok(Status::Ok);
         }
-        self.snapshot(*handle)?;
+        self.check_handle(*handle)?;
         self.states.retain(|&h| h != *handle);
         unsafe { Snapshot::<M::State>::free(*handle) };
         *handle = std::ptr::null_mut();
@@ -481,7 +492,7 @@ impl<M: CoSimModel> Instance<M> {
             *handle = self.new_snapshot(core, state);
             return Ok(Status::Ok);
         }
-        let snap = self.snapshot(*handle)?;
+        let snap = self.snapshot_mut(*handle)?;
         snap.core = core;
         snap.model = state;
         Ok(Status::Ok)

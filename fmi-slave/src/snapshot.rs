@@ -52,7 +52,7 @@ impl<S> Snapshot<S> {
     ///
     /// # Safety
     /// `handle` must be a live handle of [`Snapshot::into_handle`] for the same `S` (one of
-    /// the instance's list).
+    /// the instance's list), not borrowed elsewhere for the returned lifetime.
     pub unsafe fn from_handle<'a>(handle: fmi2FMUstate) -> &'a mut Snapshot<S> {
         unsafe { &mut *handle.cast::<Snapshot<S>>() }
     }
