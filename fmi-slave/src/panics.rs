@@ -9,8 +9,8 @@
 
 use std::any::Any;
 use std::cell::{Cell, RefCell};
-use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::Once;
+use std::panic::{catch_unwind, AssertUnwindSafe, PanicHookInfo};
+use std::sync::{Once, OnceLock};
 
 thread_local! {
     /// Whether this thread is inside an fmi2 call of this library.
@@ -21,17 +21,26 @@ thread_local! {
 
 static HOOK: Once = Once::new();
 
+/// The hook installed before this one.
+type Hook = Box<dyn Fn(&PanicHookInfo<'_>) + Sync + Send + 'static>;
+static PREVIOUS: OnceLock<Hook> = OnceLock::new();
+
+/// The hook: silent inside an fmi2 call (it records the location), the previous hook otherwise.
+/// A plain function, so that its box allocates nothing: in a shared library the hook lives in the
+/// library's own standard library, and is dropped without being freed when the library unloads.
+fn quiet_inside_calls(info: &PanicHookInfo<'_>) {
+    if INSIDE.with(Cell::get) {
+        let at = info.location().map(|l| format!("{}:{}", l.file(), l.line()));
+        LOCATION.with(|slot| *slot.borrow_mut() = at);
+    } else if let Some(previous) = PREVIOUS.get() {
+        previous(info);
+    }
+}
+
 fn install_hook() {
     HOOK.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            if INSIDE.with(Cell::get) {
-                let at = info.location().map(|l| format!("{}:{}", l.file(), l.line()));
-                LOCATION.with(|slot| *slot.borrow_mut() = at);
-            } else {
-                previous(info);
-            }
-        }));
+        let _ = PREVIOUS.set(std::panic::take_hook());
+        std::panic::set_hook(Box::new(quiet_inside_calls));
     });
 }
 
