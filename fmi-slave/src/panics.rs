@@ -2,10 +2,12 @@
 //! logger, with their source location, instead of the standard library's report on the host's
 //! stderr.
 //!
-//! The process has one panic hook. The first fmi2 call installs one that stays silent for a
-//! panic raised inside an fmi2 call of this library on the same thread (a thread-local flag,
-//! set for the duration of the call, says so) and hands every other panic to the hook that
-//! was installed before, so the host's own panics are reported as they were.
+//! The first fmi2 call installs a panic hook that stays silent for a panic raised inside an
+//! fmi2 call on the same thread (a thread-local flag, set for the duration of the call, says
+//! so) and hands every other panic to the hook that was installed before. In an FMU's shared
+//! library the hook is that library's own (it links its own standard library), so the host's
+//! panics never meet it; where the models are linked into a Rust program (tests, fuzzing),
+//! the program's own panics are reported as they were.
 
 use std::any::Any;
 use std::cell::{Cell, RefCell};
