@@ -14,6 +14,7 @@
 //! - [`study`]: all of it at one speed, with the ISO 14839-3 zones;
 //! - [`parallel`]: independent speeds and grid points on the machine's cores.
 
+pub mod describing;
 pub mod machine;
 pub mod map;
 pub mod modes;

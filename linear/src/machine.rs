@@ -268,7 +268,13 @@ impl MachineModel {
     /// The sampled loop with the inner damping of mode k linearised at the rotating-frame
     /// frequency `frequencies[k]` (rad/s) instead of omega_k.
     pub fn sampled_loop_at(&self, omega: f64, frequencies: Option<&[f64]>) -> SampledLoop {
-        SampledLoop::new(Assembly::new(self, omega, frequencies).condensed(self), self.channels.clone(), self.t2())
+        self.sampled_loop_with_inner_damping(omega, &self.inner_damping(frequencies))
+    }
+
+    /// The sampled loop with the inner damping's viscous equivalent d_k of the module docs given
+    /// per basis mode.
+    pub fn sampled_loop_with_inner_damping(&self, omega: f64, d: &[f64]) -> SampledLoop {
+        SampledLoop::new(Assembly::new(self, omega, d).condensed(self), self.channels.clone(), self.t2())
     }
 
     /// The indices of the basis modes kept dynamic.
@@ -279,24 +285,32 @@ impl MachineModel {
 
     /// The continuous plant at the spin speed `omega` (rad/s), see the module docs.
     pub fn continuous_plant(&self, omega: f64) -> ContinuousPlant {
-        Assembly::new(self, omega, None).condensed(self)
+        Assembly::new(self, omega, &self.inner_damping(None)).condensed(self)
     }
 
-    /// Whether the machine has inner damping.
-    pub fn has_inner_damping(&self) -> bool {
-        self.plant.inner_damping.is_some()
+    /// d_k of the module docs for every basis mode, at the frequencies `at` (rad/s; default omega_k):
+    /// g_k / w, g_k of [`MachineModel::inner_damping_numerators`].
+    pub fn inner_damping(&self, at: Option<&[f64]>) -> Vec<f64> {
+        let g = self.inner_damping_numerators();
+        (0..self.plant.modes)
+            .map(|j| {
+                let w = at.map_or(self.plant.omega[j], |f| f[j]);
+                if w > 0.0 { g[j] / w } else { 0.0 }
+            })
+            .collect()
     }
 
-    /// d_k of the module docs for every basis mode, at the frequencies `at` (rad/s; default omega_k).
-    fn inner_damping(&self, at: Option<&[f64]>) -> Vec<f64> {
+    /// g_k = 4 r_k chi_k Delta_ref^(alpha - 1) / (pi (alpha + 1)) for every basis mode, the
+    /// numerator of the viscous equivalent d_k = g_k / w of the friction law at the frequency w
+    /// (module docs; zero for a mode of zero frequency and without inner damping).
+    pub fn inner_damping_numerators(&self) -> Vec<f64> {
         let k = self.plant.modes;
         let Some(d) = &self.plant.inner_damping else { return vec![0.0; k] };
         let reference = self.machine.inner_damping.reference_amplitude;
         (0..k)
             .map(|j| {
-                let w = at.map_or(self.plant.omega[j], |f| f[j]);
-                if w > 0.0 && self.plant.omega[j] > 0.0 {
-                    4.0 * d.coefficient[j] * reference.powf(d.alpha - 1.0) / (std::f64::consts::PI * (d.alpha + 1.0) * w)
+                if self.plant.omega[j] > 0.0 {
+                    4.0 * d.coefficient[j] * reference.powf(d.alpha - 1.0) / (std::f64::consts::PI * (d.alpha + 1.0))
                 } else {
                     0.0
                 }
@@ -362,7 +376,7 @@ struct Assembly {
 }
 
 impl Assembly {
-    fn new(model: &MachineModel, omega: f64, inner_damping_at: Option<&[f64]>) -> Assembly {
+    fn new(model: &MachineModel, omega: f64, inner_damping: &[f64]) -> Assembly {
         let p = &model.plant;
         let k = p.modes;
         let n = 2 * k;
@@ -404,7 +418,7 @@ impl Assembly {
                 rotating_dv[(k + i, j)] += g;
             }
         }
-        for (i, d) in model.inner_damping(inner_damping_at).iter().enumerate() {
+        for (i, d) in inner_damping.iter().enumerate() {
             rotating_dv[(i, i)] -= d;
             rotating_dv[(k + i, k + i)] -= d;
             rotating_kq[(i, k + i)] -= d * omega;

@@ -185,17 +185,121 @@ impl ClosedLoopMode {
     }
 }
 
+/// The eigen-decomposition of a balanced period map: B = D^-1 M D = X diag(values) X^-1.
+pub struct Spectrum {
+    pub values: Vec<c64>,
+    /// X: the eigenvectors of B as columns (those of M are D X), each of unit length.
+    pub vectors: faer::Mat<c64>,
+    /// D.
+    pub scale: Vec<f64>,
+    /// B.
+    pub balanced: faer::Mat<f64>,
+}
+
+/// An eigenvector whose residual |B x - lambda x| exceeds this times |B|_F |x| is refined.
+const ACCURATE_VECTOR: f64 = 1e-11;
+
+impl Spectrum {
+    /// The eigenvalues and eigenvectors of M. The eigenvectors of a (nearly) multiple eigenvalue
+    /// from the QR iteration's back-substitution can be far from eigenvectors (at standstill every
+    /// mode of a symmetric machine is double); each whose residual exceeds [`ACCURATE_VECTOR`] is
+    /// refined by two steps of inverse iteration at its eigenvalue, which keeps its component in
+    /// the eigenspace (independent of the other vectors there) and removes the rest.
+    pub fn of(m: &DMatrix<f64>) -> Spectrum {
+        let balanced = Balanced::new(m);
+        let (values, vectors) = eigen_real(balanced.matrix.as_ref(), true);
+        let mut spectrum = Spectrum { values, vectors: vectors.expect("asked for"), scale: balanced.scale, balanced: balanced.matrix };
+        spectrum.normalise();
+        spectrum.refine_inaccurate_vectors();
+        spectrum
+    }
+
+    fn normalise(&mut self) {
+        for j in 0..self.vectors.ncols() {
+            let length = self.vectors.col(j).norm_l2();
+            if length > 0.0 {
+                for i in 0..self.vectors.nrows() {
+                    self.vectors[(i, j)] /= length;
+                }
+            }
+        }
+    }
+
+    /// |B x_j - lambda_j x_j| / (|B|_F |x_j|) of every eigenvector.
+    pub fn residuals(&self) -> Vec<f64> {
+        let x = &self.vectors;
+        let (re, im) = (x.as_ref().map(|z| z.re), x.as_ref().map(|z| z.im));
+        let (b_re, b_im) = (&self.balanced * &re, &self.balanced * &im);
+        let norm = self.balanced.norm_l2();
+        (0..x.ncols())
+            .map(|j| {
+                let r: f64 = (0..x.nrows()).map(|i| (c64::new(b_re[(i, j)], b_im[(i, j)]) - x[(i, j)] * self.values[j]).norm_sqr()).sum();
+                r.sqrt() / norm
+            })
+            .collect()
+    }
+
+    /// Y = X^-1: its rows are the left eigenvectors of B, y_j x_j = 1.
+    pub fn left_vectors(&self) -> faer::Mat<c64> {
+        use faer::linalg::solvers::Solve;
+        let n = self.vectors.nrows();
+        self.vectors.partial_piv_lu().solve(faer::Mat::<c64>::identity(n, n))
+    }
+
+    /// lambda_j + y_j D^-1 dM D x_j: eigenvalue j of M + dM to first order (`left` from
+    /// [`Spectrum::left_vectors`]).
+    pub fn first_order(&self, left: &faer::Mat<c64>, difference: &DMatrix<f64>, j: usize) -> c64 {
+        let (d, n) = (&self.scale, self.vectors.nrows());
+        let shift: c64 = (0..n)
+            .map(|r| {
+                let row: c64 = (0..n).map(|c| self.vectors[(c, j)] * (difference[(r, c)] * d[c] / d[r])).sum();
+                left[(j, r)] * row
+            })
+            .sum();
+        self.values[j] + shift
+    }
+
+    /// Inverse iteration on every inaccurate eigenvector of the upper half plane, its conjugate
+    /// partner set to its conjugate.
+    fn refine_inaccurate_vectors(&mut self) {
+        use faer::linalg::solvers::Solve;
+        let residuals = self.residuals();
+        let n = self.vectors.nrows();
+        for j in (0..n).filter(|&j| residuals[j] > ACCURATE_VECTOR && self.values[j].im >= 0.0) {
+            let lambda = self.values[j];
+            let shifted = faer::Mat::<c64>::from_fn(n, n, |a, b| c64::new(self.balanced[(a, b)], 0.0) - if a == b { lambda } else { c64::new(0.0, 0.0) });
+            let lu = shifted.partial_piv_lu();
+            let mut x = self.vectors.col(j).to_owned();
+            for _ in 0..2 {
+                x = lu.solve(&x);
+                let length = x.norm_l2();
+                x /= faer::Scale(c64::new(length, 0.0));
+            }
+            self.vectors.col_mut(j).copy_from(&x);
+            if lambda.im > 0.0 {
+                if let Some(p) = (0..n).find(|&p| p != j && self.values[p] == lambda.conj()) {
+                    for i in 0..n {
+                        self.vectors[(i, p)] = x[i].conj();
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// The modes of a period map with sampling period `t2`, least damped (largest |lambda|) first;
 /// `layout` locates the rotor's modal coordinates for the whirl and the attribution.
 pub fn closed_loop_modes(map: &PeriodMap, t2: f64, layout: Option<&RotorLayout>) -> Vec<ClosedLoopMode> {
     if map.m.nrows() == 0 {
         return Vec::new();
     }
-    let balanced = Balanced::new(&map.m);
-    let (values, vectors) = eigen_real(balanced.matrix.as_ref(), true);
-    let vectors = vectors.expect("asked for");
-    let scale = &balanced.scale;
-    let mut modes: Vec<ClosedLoopMode> = (0..values.len())
+    modes_of(&Spectrum::of(&map.m), t2, layout).into_iter().map(|(_, mode)| mode).collect()
+}
+
+/// The modes of a spectrum as [`closed_loop_modes`], each with the index of its eigenvalue.
+pub fn modes_of(spectrum: &Spectrum, t2: f64, layout: Option<&RotorLayout>) -> Vec<(usize, ClosedLoopMode)> {
+    let (values, vectors, scale) = (&spectrum.values, &spectrum.vectors, &spectrum.scale);
+    let mut modes: Vec<(usize, ClosedLoopMode)> = (0..values.len())
         .filter(|&i| values[i].im >= 0.0 && values[i].norm() > DEAD_BEAT)
         .map(|i| {
             let mut mode = ClosedLoopMode::new(values[i], t2);
@@ -203,16 +307,20 @@ pub fn closed_loop_modes(map: &PeriodMap, t2: f64, layout: Option<&RotorLayout>)
                 let v = |k: usize| vectors[(k, i)] * scale[k];
                 describe_rotor_motion(&mut mode, layout, v);
             }
-            mode
+            (i, mode)
         })
         .collect();
-    sort_least_damped_first(&mut modes);
+    modes.sort_by(|(_, a), (_, b)| least_damped_first(a, b));
     modes
 }
 
 /// Largest |lambda| first, then by frequency.
 pub fn sort_least_damped_first(modes: &mut [ClosedLoopMode]) {
-    modes.sort_by(|a, b| b.lambda.norm().total_cmp(&a.lambda.norm()).then(a.frequency_hz.total_cmp(&b.frequency_hz)));
+    modes.sort_by(least_damped_first);
+}
+
+fn least_damped_first(a: &ClosedLoopMode, b: &ClosedLoopMode) -> std::cmp::Ordering {
+    b.lambda.norm().total_cmp(&a.lambda.norm()).then(a.frequency_hz.total_cmp(&b.frequency_hz))
 }
 
 /// The whirl and the dominant rotor mode of an eigenvector `v` (state index -> component; the

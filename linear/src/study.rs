@@ -2,7 +2,8 @@
 //! sensitivity of every controlled channel and the compliance at every magnet section.
 
 use crate::machine::MachineModel;
-use crate::modes::{closed_loop_modes, eigenvalues, sort_least_damped_first, ClosedLoopMode, Whirl};
+use crate::describing::{DampingDerivatives, DampingPerturbation};
+use crate::modes::{eigenvalues, modes_of, sort_least_damped_first, ClosedLoopMode, Spectrum, Whirl};
 use crate::parallel::map_in_parallel;
 use crate::response::{compliance, sensitivities, Resolvent};
 use crate::sampled::{PeriodMap, SampledLoop};
@@ -22,46 +23,112 @@ fn rotating_frequency(mode: &ClosedLoopMode, omega: f64) -> f64 {
 /// Rotating-frame frequencies closer than this (relative) share one loop.
 const SAME_FREQUENCY: f64 = 1e-9;
 
+/// The describing function of the inner damping of basis mode k is taken at no lower a frequency
+/// than this times omega_k (its viscous equivalent g_k / w grows without bound as w -> 0).
+pub const LOWEST_FREQUENCY: f64 = 1e-3;
+
+/// The frequency (rad/s) at which each basis mode's inner damping is linearised for a closed-loop
+/// mode of rotating-frame frequency w: w, clamped at [`LOWEST_FREQUENCY`] times omega_k.
+pub fn inner_damping_frequencies(model: &MachineModel, w: f64) -> Vec<f64> {
+    model.plant.omega.iter().map(|&wk| w.max(LOWEST_FREQUENCY * wk)).collect()
+}
+
+/// How [`closed_loop_at`] gives each mode its own describing function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DescribingFunction {
+    /// By perturbation of the basis loop's eigenvalues ([`crate::describing`]), each mode where
+    /// that is not accurate as `Exact`.
+    Perturbed,
+    /// Each mode's eigenvalue from the loop with every basis mode linearised at its frequency,
+    /// one loop per distinct frequency.
+    Exact,
+}
+
 /// The loop, its period map and its modes at `rpm` with the machine's gains, each mode with the
 /// inner damping's describing function at its own frequency: the friction law's viscous
 /// equivalent goes as 1 / frequency, and while a closed-loop mode dominates the motion every modal
 /// coordinate oscillates at that mode's rotating-frame frequency, so the eigenvalue of each
-/// oscillating mode is the one, nearest to it, of the loop with every basis mode linearised at
-/// that frequency ([`rotating_frequency`] of the mode with every basis mode at its basis
-/// frequency; one loop per distinct frequency, eigenvalues only, on the machine's cores). The whirl, the rotor shares and
-/// the returned loop and period map are those of the loop at the basis frequencies.
+/// oscillating mode is the one of the loop with every basis mode linearised at that frequency
+/// that continues it (the nearest to its first-order continuation lambda_j + y_j dM x_j, y_j and
+/// x_j its left and right eigenvectors, dM the change of the period map) ([`rotating_frequency`] of the mode with every basis mode at its basis
+/// frequency), found by perturbation ([`DescribingFunction::Perturbed`]). The whirl, the rotor
+/// shares and the returned loop and period map are those of the loop at the basis frequencies.
 pub fn closed_loop_at(model: &MachineModel, rpm: f64) -> (SampledLoop, PeriodMap, Vec<ClosedLoopMode>) {
+    closed_loop_with(model, rpm, DescribingFunction::Perturbed)
+}
+
+/// [`closed_loop_at`] with the describing function found as `how` says.
+pub fn closed_loop_with(model: &MachineModel, rpm: f64, how: DescribingFunction) -> (SampledLoop, PeriodMap, Vec<ClosedLoopMode>) {
     let omega = rpm * std::f64::consts::PI / 30.0;
     let lp = model.sampled_loop(omega);
     let map = lp.period_map(&lp.gains());
-    let mut modes = closed_loop_modes(&map, lp.t2, lp.plant.layout.as_ref());
-    if model.has_inner_damping() {
+    if map.m.nrows() == 0 {
+        return (lp, map, Vec::new());
+    }
+    let inner_damping = model.inner_damping_numerators().iter().any(|&g| g > 0.0);
+    // The derivatives (two more loops) on a second thread while this one decomposes the map.
+    let (spectrum, derivatives) = std::thread::scope(|scope| {
+        let derivatives = (inner_damping && how == DescribingFunction::Perturbed).then(|| scope.spawn(|| DampingDerivatives::new(model, omega, &lp, &map)));
+        let spectrum = Spectrum::of(&map.m);
+        (spectrum, derivatives.map(|d| d.join().expect("the derivatives do not panic")))
+    });
+    let indexed = modes_of(&spectrum, lp.t2, lp.plant.layout.as_ref());
+    let (index, mut modes): (Vec<usize>, Vec<ClosedLoopMode>) = indexed.into_iter().unzip();
+    if inner_damping {
         let groups = frequency_groups(&modes, omega);
-        let values = map_in_parallel(&groups, |(w, _)| {
-            let at = model.plant.omega.iter().map(|&wk| w.max(1e-3 * wk)).collect::<Vec<_>>();
-            let own = model.sampled_loop_at(omega, Some(&at));
-            eigenvalues(&own.period_map(&own.gains()).m)
-        });
-        for ((_, members), values) in groups.iter().zip(values) {
-            let mut used = vec![false; values.len()];
-            for &j in members {
-                let lambda = modes[j].lambda;
-                let nearest = (0..values.len()).filter(|&i| !used[i] && values[i].im >= 0.0).min_by(|&x, &y| (values[x] - lambda).norm().total_cmp(&(values[y] - lambda).norm()));
-                if let Some(i) = nearest {
-                    used[i] = true;
-                    modes[j].set_eigenvalue(values[i], lp.t2);
+        let perturbation = derivatives.map(|d| DampingPerturbation::new(&d, &spectrum));
+        let mut exact: Vec<&(f64, Vec<usize>)> = Vec::new();
+        for group in &groups {
+            let (w, members) = group;
+            let moved = perturbation.as_ref().map(|p| p.moved(&spectrum, *w, &members.iter().map(|&j| index[j]).collect::<Vec<_>>()));
+            match moved {
+                Some(values) if values.iter().all(Option::is_some) => {
+                    for (&j, value) in members.iter().zip(values) {
+                        modes[j].set_eigenvalue(value.expect("all some"), lp.t2);
+                    }
                 }
+                _ => exact.push(group),
             }
+        }
+        let whole = map_in_parallel(&exact, |(w, _)| {
+            let own = model.sampled_loop_at(omega, Some(&inner_damping_frequencies(model, *w)));
+            own.period_map(&own.gains()).m
+        });
+        let left = (!exact.is_empty()).then(|| spectrum.left_vectors());
+        for ((_, members), m) in exact.iter().zip(whole) {
+            let left = left.as_ref().expect("computed when a loop is whole");
+            let difference = &m - &map.m;
+            let continuations: Vec<c64> = members.iter().map(|&j| spectrum.first_order(left, &difference, index[j])).collect();
+            take_nearest(&mut modes, members, &continuations, &eigenvalues(&m), lp.t2);
         }
         sort_least_damped_first(&mut modes);
     }
     (lp, map, modes)
 }
 
-/// The oscillating modes grouped by their rotating-frame frequency (rad/s, > 0).
+/// Moves each member mode to the eigenvalue of `values` (upper half plane) nearest to its
+/// first-order continuation (`continuations`, by member), each eigenvalue taken once.
+fn take_nearest(modes: &mut [ClosedLoopMode], members: &[usize], continuations: &[c64], values: &[c64], t2: f64) {
+    let mut used = vec![false; values.len()];
+    for (&j, &lambda) in members.iter().zip(continuations) {
+        let nearest = (0..values.len()).filter(|&i| !used[i] && values[i].im >= 0.0).min_by(|&x, &y| (values[x] - lambda).norm().total_cmp(&(values[y] - lambda).norm()));
+        if let Some(i) = nearest {
+            used[i] = true;
+            modes[j].set_eigenvalue(values[i], t2);
+        }
+    }
+}
+
+/// The damping ratio from which a mode is not an oscillation: 1 / sqrt(2), above which a forced
+/// response has no resonance. The describing function (the friction law's loss per cycle of a
+/// harmonic motion) applies to the modes below it; those above keep the basis linearisation.
+pub const OSCILLATING: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+/// The oscillating modes (frequency > 0, damping ratio below [`OSCILLATING`]) grouped by their
+/// rotating-frame frequency (rad/s, > 0).
 fn frequency_groups(modes: &[ClosedLoopMode], omega: f64) -> Vec<(f64, Vec<usize>)> {
     let mut groups: Vec<(f64, Vec<usize>)> = Vec::new();
-    for (j, m) in modes.iter().enumerate().filter(|(_, m)| m.frequency_hz > 0.0) {
+    for (j, m) in modes.iter().enumerate().filter(|(_, m)| m.frequency_hz > 0.0 && m.damping_ratio < OSCILLATING) {
         let w = rotating_frequency(m, omega);
         match groups.iter_mut().find(|(g, _)| (g - w).abs() <= SAME_FREQUENCY * w) {
             Some((_, members)) => members.push(j),
