@@ -1,12 +1,15 @@
 """The closed-loop linear analysis (`fmu-export analyze`) against co-simulations of the two FMUs with
 the averaged amplifier, test stand and RSM, at 0 and 3600 rpm:
 
-- after a small kick (an excitation current pulse on the first radial channel; at speed a second
-  one on its z axis a quarter period later, whirling with the mode), the dominant mode fitted from
-  the sensor signals by the matrix pencil method (written here), over a window where the linear
-  loop's least damped mode has outgrown the others, has the frequency (within 1%) and growth rate
-  (within 5%) of that least damped eigenvalue, at three gain points near each machine's flexible
-  stability boundary per speed (the RSM at standstill);
+- after a small kick, the dominant mode fitted from the sensor signals by the matrix pencil method
+  (written here) has the frequency (within 1%) and growth rate (within 5%) of the linear loop's
+  least damped eigenvalue, at three gain points near each machine's flexible stability boundary
+  per speed. At standstill the kick is a current pulse on the first radial channel and the fit's
+  window starts when the least damped mode has outgrown the others by 1e3; at speed it is a
+  current burst that whirls with the mode at its frequency, exciting it alone, and the fit takes
+  the first window in which no other pole carries a hundredth of its energy (the inner damping's
+  friction law does not superpose: a mode of comparable size beside it, its whirl partner above
+  all, changes its decay);
 - the linear sensitivity G_s peaks within 0.5 dB and 2% in frequency of the stepped-sine
   measurement (rotoramb.scenarios.sensitivity) around the peak, test stand and RSM;
 - the eigenvalue stability map of the test stand equals the co-simulated one (the stability-map
@@ -16,8 +19,8 @@ the averaged amplifier, test stand and RSM, at 0 and 3600 rpm:
 The co-simulations use `integrator.max_step` = 10 us: the rotor FMU's integrator converges to the
 exact flow as the step shrinks, and at its default step (T2) it adds numerical damping to the
 flexible modes (test stand, 852 Hz mode near the boundary: growth rate -7.3 1/s at 100 us, -6.4 at
-20 us, the exact loop's -6.0). The kick is small (3 mA for 1 ms) so that the amplifier's voltage
-limit, which the linear model leaves out, is never reached.
+20 us, the exact loop's -6.0). The kicks are small (3 mA for 1 ms; 1 mA for four periods) so that
+the amplifier's voltage limit, which the linear model leaves out, is never reached.
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ from rotoramb.scenarios.common import Machine
 
 MAX_STEP = 1e-5
 KICK = (3e-3, 1e-3)
+BURST = (1e-3, 4)
+"""A whirling current burst: its amplitude (A) on each axis and its length in periods."""
 
 
 def matrix_pencil(y: np.ndarray, dt: float, order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -78,9 +83,10 @@ def kicked_response(name: str, settings: dict, rpm: float, stop: float, whirl: s
                     frequency: float = 0.0) -> tuple[np.ndarray, np.ndarray, float]:
     """The sensor signals of every radial channel after the kick: (time, signals, step). The kick
     is a pulse on the first radial channel's y axis; for a forward or backward `whirl` at
-    `frequency` (Hz) a second one on its z axis a quarter period later (of the sign that whirls
-    that way), so that the mode the fit is after dominates its whirl partner (the friction law
-    does not superpose: the partner's motion changes its decay)."""
+    `frequency` (Hz) it is a current burst on both axes of the first bearing that whirls that way
+    at that frequency (BURST), so that the mode the fit is after starts alone, its whirl partner
+    (the same rotor mode whirling the other way) far below it: the friction law does not
+    superpose, and a partner of comparable size changes the mode's decay."""
     m = Machine(EXAMPLES[name])
     fm = exported(name)
     step = m.T2 / 2 if any(b.t0 % m.T2 for b in m.radial) else m.T2
@@ -89,60 +95,80 @@ def kicked_response(name: str, settings: dict, rpm: float, stop: float, whirl: s
     if w:
         params.update({"spin.prescribed": True, "spin.initial_speed": w, "drive.speed": w})
     ky, kz = (f"{m.radial[0].name}.{ax}.I_exc" for ax in ("y", "z"))
-    delay = round(0.25 / frequency / step) * step if whirl in ("forward", "backward") else None
-    sign = 1.0 if whirl == "forward" else -1.0
 
-    def pulse(t0: float, at: float) -> bool:
-        return at * (1 - 1e-9) <= t0 < (at + KICK[1]) * (1 - 1e-9)
+    def pulse(t0: float, t1: float) -> dict:
+        return {ky: KICK[0] if t0 < KICK[1] * (1 - 1e-9) else 0.0}
 
-    def inputs(t0, t1):
-        out = {ky: KICK[0] if pulse(t0, 0.0) else 0.0}
-        if delay is not None:
-            out[kz] = sign * KICK[0] if pulse(t0, delay) else 0.0
-        return out
+    def burst(t0: float, t1: float) -> dict:
+        t, sign = 0.5 * (t0 + t1), 1.0 if whirl == "forward" else -1.0
+        if t >= BURST[1] / frequency:
+            return {ky: 0.0, kz: 0.0}
+        phase = 2 * math.pi * frequency * t
+        return {ky: BURST[0] * math.cos(phase), kz: sign * BURST[0] * math.sin(phase)}
 
     channels = [f"{b.name}.{ax}" for b in m.radial for ax in ("y", "z")]
     stop = math.ceil(stop / step - 1e-9) * step
-    res = cosimulate([fm.rotor, fm.amb], stop_time=stop, step_size=step, record=[f"{c}.Ys" for c in channels], parameters=params, inputs=inputs)
+    res = cosimulate([fm.rotor, fm.amb], stop_time=stop, step_size=step, record=[f"{c}.Ys" for c in channels], parameters=params,
+                     inputs=burst if whirl in ("forward", "backward") else pulse)
     return res.time, np.vstack([res[f"{c}.Ys"] for c in channels]), step
 
 
-def fitted_dominant(t: np.ndarray, y: np.ndarray, dt: float, start: float, order: int = 16, every: int = 1) -> complex:
+def fitted_dominant(t: np.ndarray, y: np.ndarray, dt: float, start: float, order: int = 16, every: int = 1) -> tuple[complex, float]:
     """The oscillating pole carrying the most fitted energy from `start` on (the kick and the fast
-    modes gone), from every `every`-th sample."""
+    modes gone), from every `every`-th sample, and the largest energy of another oscillating pole
+    relative to its own."""
     sel = t >= start
     s, e = matrix_pencil(y[:, sel][:, ::every], dt * every, order)
     ok = s.imag > 2 * math.pi * 1.0
-    return s[ok][np.argmax(e[ok])]
+    s, e = s[ok], e[ok]
+    i = np.argmax(e)
+    return s[i], max((e[j] / e[i] for j in range(len(s)) if j != i), default=0.0)
 
 
 # Gain points just inside each machine's flexible boundary (from its linear stability map), per
 # speed, where a flexible mode is the least damped one: the test stand's bending modes at 850-1330 Hz
 # decay at 2.8 to 9 1/s, the RSM's 381 Hz mode at standstill at 0.5 to 1.5 1/s (its rigid-body modes
-# at 9-12 Hz, the least damped ones at its own gains, are next). At 3600 rpm the RSM's least damped
-# mode near the boundary, the 377 Hz backward one, shares its modal coordinate with the 386 Hz
-# forward one, and the friction law does not superpose: each decays at its eigenvalue's rate while
-# it dominates (3.50 and 4.19 1/s fitted, 3.51 and 4.20 linear at A_pr = 10000, B_dif = 50), the
-# weaker one at another (7.4 and 1.3 1/s), so no window has the least damped mode 1e3 ahead
-# (docs/linear-analysis.md).
+# at 9-12 Hz, the least damped ones at its own gains, are next); at 3600 rpm the RSM's least damped
+# mode is the 377 Hz backward one (1.0 to 3.5 1/s), 9 Hz from its forward partner.
 POINTS = {
     "test-stand": {0.0: [(13500.0, 5.0), (22000.0, 10.0), (26500.0, 15.0)], 3600.0: [(11000.0, 4.0), (14000.0, 6.0), (18000.0, 8.0)]},
-    "rsm": {0.0: [(10000.0, 60.0), (20000.0, 60.0), (30000.0, 63.0)]},
+    "rsm": {0.0: [(10000.0, 60.0), (20000.0, 60.0), (30000.0, 63.0)], 3600.0: [(10000.0, 50.0), (10000.0, 58.0), (12000.0, 62.0)]},
 }
 
 # The fit's sample spacing: at least 2.5 samples per period of the fitted mode's frequency.
 FIT_SPACING = {"test-stand": 1e-4, "rsm": 5e-4}
 
 
+WHIRLING_STARTS = (0.1, 0.2, 0.4, 0.8, 1.6)
+"""After a whirling burst the fit starts at the first of these (s) where the mode dominates."""
+
+
 def fit_window(modes: list[dict], least: dict) -> tuple[float, float]:
-    """(start, length) of the fit: from when the least damped mode has outgrown the next one by
-    1e3 (the inner damping's friction law does not superpose: while another mode is comparable in
-    size, it changes the least damped one's apparent decay), for 1.5 time constants or 20 periods."""
+    """(start, length) of the fit after a pulse: from when the least damped mode has outgrown the
+    others by 1e3 (the inner damping's friction law does not superpose: while another mode is
+    comparable in size, it changes the least damped one's apparent decay), for 1.5 time constants
+    or 20 periods."""
     others = [m["growth_rate_per_s"] for m in modes
               if m["frequency_hz"] > 0 and abs(m["frequency_hz"] - least["frequency_hz"]) > 0.01 * least["frequency_hz"]]
     gap = least["growth_rate_per_s"] - max(others)
-    start = min(max(math.log(1e3) / gap, 0.03), 2.0)
-    return start, min(max(1.5 / -least["growth_rate_per_s"], 20 / least["frequency_hz"]), 0.5)
+    return min(max(math.log(1e3) / gap, 0.03), 2.0), fit_length(least)
+
+
+def fit_length(least: dict) -> float:
+    return min(max(1.5 / -least["growth_rate_per_s"], 20 / least["frequency_hz"]), 0.5)
+
+
+def fit_after_burst(t: np.ndarray, y: np.ndarray, dt: float, every: int, length: float) -> tuple[complex, float, float]:
+    """After a whirling burst, which excites the mode far above the others (its whirl partner
+    among them): the dominant pole of the first window of WHIRLING_STARTS in which no other
+    fitted pole carries a hundredth of its energy (a tenth of its amplitude), with that share and
+    the window's start; the last window's when none does."""
+    for start in WHIRLING_STARTS:
+        sel = t <= start + length
+        s, second = fitted_dominant(t[sel], y[:, sel], dt, start=start, every=every)
+        if second < 1e-2:
+            break
+    return s, second, start
 
 
 @pytest.mark.parametrize("name,rpm", [(n, r) for n in POINTS for r in POINTS[n]])
@@ -156,16 +182,23 @@ def test_least_damped_mode_matches_the_kicked_cosimulation(name, rpm, tmp_path):
         sigma, f = least["growth_rate_per_s"], least["frequency_hz"]
         assert sigma < 0, f"{name} {rpm} rpm ({a_pr}, {b_dif}): the point must be stable: {least}"
         assert f > 100, f"{name} {rpm} rpm ({a_pr}, {b_dif}): a flexible mode must be the least damped one: {least}"
-        start, length = fit_window([r for r in res.modes if r["speed_rpm"] == rpm], least)
         whirl = least["whirl"] if rpm else "planar"
-        t, y, dt = kicked_response(name, settings, rpm, start + length, whirl, f)
-        s = fitted_dominant(t, y, dt, start=start, every=max(1, round(FIT_SPACING[name] / dt)))
+        every = max(1, round(FIT_SPACING[name] / (m.T2 / 2 if any(b.t0 % m.T2 for b in m.radial) else m.T2)))
+        if whirl in ("forward", "backward"):
+            length = fit_length(least)
+            t, y, dt = kicked_response(name, settings, rpm, WHIRLING_STARTS[-1] + length, whirl, f)
+            s, second, start = fit_after_burst(t, y, dt, every, length)
+            assert second < 1e-2, f"{name} {rpm} rpm ({a_pr}, {b_dif}): another pole carries {second:.2e} of the mode's energy"
+        else:
+            start, length = fit_window([r for r in res.modes if r["speed_rpm"] == rpm], least)
+            t, y, dt = kicked_response(name, settings, rpm, start + length, whirl, f)
+            s, second = fitted_dominant(t, y, dt, start=start, every=every)
         f_fit, sigma_fit = s.imag / (2 * math.pi), s.real
         assert abs(f_fit - f) < 0.01 * f, f"{name} {rpm} rpm ({a_pr}, {b_dif}): {f_fit:.3f} Hz vs linear {f:.3f} Hz"
         assert abs(sigma_fit - sigma) < 0.05 * abs(sigma), \
             f"{name} {rpm} rpm ({a_pr}, {b_dif}): growth rate {sigma_fit:.3f} vs linear {sigma:.3f} 1/s at {f:.1f} Hz"
         print(f"{name} {rpm:g} rpm ({a_pr:g}, {b_dif:g}): fitted {f_fit:.3f} Hz {sigma_fit:.3f} 1/s, "
-              f"linear {f:.3f} Hz {sigma:.3f} 1/s {least['whirl']}")
+              f"linear {f:.3f} Hz {sigma:.3f} 1/s {least['whirl']}, window {start:.2f} s + {length:.2f} s, next pole's energy {second:.1e}")
 
 
 def settle_time(modes: list[dict], rpm: float, f_peak: float) -> float:
