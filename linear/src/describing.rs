@@ -111,6 +111,17 @@ impl DampingPerturbation {
         }
     }
 
+    /// lambda_j + p_jj at w: eigenvalue j's first-order continuation.
+    pub fn first_order(&self, spectrum: &Spectrum, w: f64, j: usize) -> c64 {
+        spectrum.values[j] + self.entry(w, j, j)
+    }
+
+    /// Row j and column j of P(w): p_ji and p_ij for every i.
+    fn lines(&self, w: f64, j: usize) -> Lines {
+        let n = self.halves.column.len();
+        Lines { row: (0..n).map(|i| self.entry(w, j, i)).collect(), column: (0..n).map(|i| self.entry(w, i, j)).collect() }
+    }
+
     /// The eigenvalues lambda_j(w) of the module docs for the members `members` (indices in
     /// `spectrum`) of one frequency w, distinct members of one cluster taking distinct eigenvalues;
     /// None where the expansion is not accurate.
@@ -119,24 +130,25 @@ impl DampingPerturbation {
             return vec![None; members.len()];
         }
         let lambda = &spectrum.values;
-        let mut clusters: Vec<(Vec<usize>, Option<Vec<c64>>, Vec<bool>)> = Vec::new();
+        let mut lines: Vec<(usize, Lines)> = Vec::new();
+        let mut clusters: Vec<Cluster> = Vec::new();
         members
             .iter()
             .map(|&j| {
-                let c = match clusters.iter().position(|(members, _, _)| members.contains(&j)) {
+                let c = match clusters.iter().position(|c| c.members.contains(&j)) {
                     Some(c) => c,
                     None => {
-                        let cluster = self.cluster(lambda, w, j);
-                        let values = (cluster.len() <= LARGEST_CLUSTER).then(|| self.cluster_matrix(lambda, w, &cluster)).flatten().map(|k| small_eigenvalues(&k));
+                        let members = self.cluster(lambda, w, j, &mut lines);
+                        let values = (members.len() <= LARGEST_CLUSTER).then(|| cluster_matrix(lambda, &members, &lines)).flatten().map(|k| small_eigenvalues(&k));
                         let used = vec![false; values.as_ref().map_or(0, Vec::len)];
-                        clusters.push((cluster, values, used));
+                        clusters.push(Cluster { members, values, used });
                         clusters.len() - 1
                     }
                 };
-                let (_, values, used) = &mut clusters[c];
+                let Cluster { values, used, .. } = &mut clusters[c];
                 let values = values.as_ref()?;
-                let first_order = lambda[j] + self.entry(w, j, j);
-                let best = (0..values.len()).filter(|&e| !used[e]).min_by(|&a, &b| (values[a] - first_order).norm().total_cmp(&(values[b] - first_order).norm()))?;
+                let first_order = lambda[j] + lines_of(&lines, j).row[j];
+                let best = (0..values.len()).filter(|&e| !used[e]).min_by(|&a, &b| (values[a] - first_order).norm_sqr().total_cmp(&(values[b] - first_order).norm_sqr()))?;
                 used[best] = true;
                 // A real eigenvalue can leave the real axis as one of a conjugate pair: the mode
                 // is the one of the upper half plane.
@@ -145,50 +157,77 @@ impl DampingPerturbation {
             .collect()
     }
 
-    /// The coupling of eigenvalues i and j at w: max(|p_ij|, |p_ji|).
-    fn coupling(&self, w: f64, i: usize, j: usize) -> f64 {
-        self.entry(w, i, j).norm().max(self.entry(w, j, i).norm())
-    }
-
     /// The eigenvalues connected to j by couplings above [`COUPLED`] times their distance, in index
-    /// order.
-    fn cluster(&self, lambda: &[c64], w: f64, j: usize) -> Vec<usize> {
+    /// order; the lines of each member added to `lines`.
+    fn cluster(&self, lambda: &[c64], w: f64, j: usize, lines: &mut Vec<(usize, Lines)>) -> Vec<usize> {
         let mut cluster = vec![j];
         let mut next = 0;
         while next < cluster.len() {
             let a = cluster[next];
-            for i in 0..lambda.len() {
-                if !cluster.contains(&i) && self.coupling(w, a, i) > COUPLED * (lambda[a] - lambda[i]).norm() {
-                    cluster.push(i);
-                }
+            if !lines.iter().any(|(i, _)| *i == a) {
+                lines.push((a, self.lines(w, a)));
             }
+            let of_a = lines_of(lines, a);
+            let coupled: Vec<usize> = (0..lambda.len())
+                .filter(|&i| !cluster.contains(&i) && of_a.coupling_sqr(i) > COUPLED * COUPLED * (lambda[a] - lambda[i]).norm_sqr())
+                .collect();
+            cluster.extend(coupled);
             next += 1;
         }
         cluster.sort_unstable();
         cluster
     }
+}
 
-    /// K = Lambda_C + P_CC + the second-order fold of the rest of the spectrum at the cluster's mean
-    /// eigenvalue E (module docs); None when an eigenvalue outside is coupled to the cluster by more
-    /// than [`COUPLED`] times its distance from E.
-    fn cluster_matrix(&self, lambda: &[c64], w: f64, cluster: &[usize]) -> Option<faer::Mat<c64>> {
-        let mean = cluster.iter().map(|&i| lambda[i]).sum::<c64>() / cluster.len() as f64;
-        let outside: Vec<usize> = (0..lambda.len()).filter(|i| !cluster.contains(i)).collect();
-        let separated = outside.iter().all(|&i| cluster.iter().all(|&a| self.coupling(w, a, i) <= COUPLED * (mean - lambda[i]).norm()));
-        separated.then(|| {
-            faer::Mat::from_fn(cluster.len(), cluster.len(), |a, b| {
-                let (ia, ib) = (cluster[a], cluster[b]);
-                let diagonal = if a == b { lambda[ia] } else { c64::new(0.0, 0.0) };
-                let folded: c64 = outside
-                    .iter()
-                    .map(|&i| (self.entry(w, ia, i) * self.entry(w, i, ib), mean - lambda[i]))
-                    .filter(|(numerator, _)| *numerator != c64::new(0.0, 0.0))
-                    .map(|(numerator, gap)| numerator / gap)
-                    .sum();
-                diagonal + self.entry(w, ia, ib) + folded
-            })
-        })
+/// A cluster of eigenvalues (module docs): its members, the eigenvalues of its matrix K (None
+/// where the expansion is not accurate) and which of them a member has taken.
+struct Cluster {
+    members: Vec<usize>,
+    values: Option<Vec<c64>>,
+    used: Vec<bool>,
+}
+
+/// Row j and column j of P(w).
+struct Lines {
+    /// p_ji.
+    row: Vec<c64>,
+    /// p_ij.
+    column: Vec<c64>,
+}
+
+impl Lines {
+    /// The square of the coupling of eigenvalue i to j, max(|p_ij|, |p_ji|) (squares: no square
+    /// roots in the inner loops).
+    fn coupling_sqr(&self, i: usize) -> f64 {
+        self.row[i].norm_sqr().max(self.column[i].norm_sqr())
     }
+}
+
+fn lines_of(lines: &[(usize, Lines)], j: usize) -> &Lines {
+    &lines.iter().find(|(i, _)| *i == j).expect("the lines of every cluster member are computed").1
+}
+
+/// K = Lambda_C + P_CC + the second-order fold of the rest of the spectrum at the cluster's mean
+/// eigenvalue E (module docs); None when an eigenvalue outside is coupled to the cluster by more
+/// than [`COUPLED`] times its distance from E.
+fn cluster_matrix(lambda: &[c64], cluster: &[usize], lines: &[(usize, Lines)]) -> Option<faer::Mat<c64>> {
+    let mean = cluster.iter().map(|&i| lambda[i]).sum::<c64>() / cluster.len() as f64;
+    let outside: Vec<usize> = (0..lambda.len()).filter(|i| !cluster.contains(i)).collect();
+    let members: Vec<&Lines> = cluster.iter().map(|&a| lines_of(lines, a)).collect();
+    let separated = outside.iter().all(|&i| members.iter().all(|l| l.coupling_sqr(i) <= COUPLED * COUPLED * (mean - lambda[i]).norm_sqr()));
+    separated.then(|| {
+        faer::Mat::from_fn(cluster.len(), cluster.len(), |a, b| {
+            let (row_a, column_b) = (&members[a].row, &members[b].column);
+            let diagonal = if a == b { lambda[cluster[a]] } else { c64::new(0.0, 0.0) };
+            let folded: c64 = outside
+                .iter()
+                .map(|&i| (row_a[i] * column_b[i], mean - lambda[i]))
+                .filter(|(numerator, _)| *numerator != c64::new(0.0, 0.0))
+                .map(|(numerator, gap)| numerator / gap)
+                .sum();
+            diagonal + row_a[cluster[b]] + folded
+        })
+    })
 }
 
 /// The eigenvalues of the upper half plane and the conjugate of each eigenvalue, by index.

@@ -225,16 +225,21 @@ impl Spectrum {
         }
     }
 
-    /// |B x_j - lambda_j x_j| / (|B|_F |x_j|) of every eigenvector.
-    pub fn residuals(&self) -> Vec<f64> {
+    /// |B x_j - lambda_j x_j| / (|B|_F |x_j|) of the eigenvectors of the upper half plane (Im >= 0;
+    /// a conjugate's is the same), by index.
+    pub fn residuals(&self) -> Vec<(usize, f64)> {
         let x = &self.vectors;
-        let (re, im) = (x.as_ref().map(|z| z.re), x.as_ref().map(|z| z.im));
+        let upper: Vec<usize> = (0..x.ncols()).filter(|&j| self.values[j].im >= 0.0).collect();
+        let re = faer::Mat::<f64>::from_fn(x.nrows(), upper.len(), |i, c| x[(i, upper[c])].re);
+        let im = faer::Mat::<f64>::from_fn(x.nrows(), upper.len(), |i, c| x[(i, upper[c])].im);
         let (b_re, b_im) = (&self.balanced * &re, &self.balanced * &im);
         let norm = self.balanced.norm_l2();
-        (0..x.ncols())
-            .map(|j| {
-                let r: f64 = (0..x.nrows()).map(|i| (c64::new(b_re[(i, j)], b_im[(i, j)]) - x[(i, j)] * self.values[j]).norm_sqr()).sum();
-                r.sqrt() / norm
+        upper
+            .iter()
+            .enumerate()
+            .map(|(c, &j)| {
+                let r: f64 = (0..x.nrows()).map(|i| (c64::new(b_re[(i, c)], b_im[(i, c)]) - x[(i, j)] * self.values[j]).norm_sqr()).sum();
+                (j, r.sqrt() / norm)
             })
             .collect()
     }
@@ -263,9 +268,8 @@ impl Spectrum {
     /// partner set to its conjugate.
     fn refine_inaccurate_vectors(&mut self) {
         use faer::linalg::solvers::Solve;
-        let residuals = self.residuals();
         let n = self.vectors.nrows();
-        for j in (0..n).filter(|&j| residuals[j] > ACCURATE_VECTOR && self.values[j].im >= 0.0) {
+        for j in self.residuals().into_iter().filter(|(_, r)| *r > ACCURATE_VECTOR).map(|(j, _)| j) {
             let lambda = self.values[j];
             let shifted = faer::Mat::<c64>::from_fn(n, n, |a, b| c64::new(self.balanced[(a, b)], 0.0) - if a == b { lambda } else { c64::new(0.0, 0.0) });
             let lu = shifted.partial_piv_lu();

@@ -94,11 +94,18 @@ pub fn closed_loop_with(model: &MachineModel, rpm: f64, how: DescribingFunction)
             let own = model.sampled_loop_at(omega, Some(&inner_damping_frequencies(model, *w)));
             own.period_map(&own.gains()).m
         });
-        let left = (!exact.is_empty()).then(|| spectrum.left_vectors());
-        for ((_, members), m) in exact.iter().zip(whole) {
-            let left = left.as_ref().expect("computed when a loop is whole");
-            let difference = &m - &map.m;
-            let continuations: Vec<c64> = members.iter().map(|&j| spectrum.first_order(left, &difference, index[j])).collect();
+        // The first-order continuations: from the perturbation where there is one, else from the
+        // whole loop's change and the left eigenvectors.
+        let mut left = None;
+        for ((w, members), m) in exact.iter().zip(whole) {
+            let continuations: Vec<c64> = match &perturbation {
+                Some(p) => members.iter().map(|&j| p.first_order(&spectrum, *w, index[j])).collect(),
+                None => {
+                    let left = left.get_or_insert_with(|| spectrum.left_vectors());
+                    let difference = &m - &map.m;
+                    members.iter().map(|&j| spectrum.first_order(left, &difference, index[j])).collect()
+                }
+            };
             take_nearest(&mut modes, members, &continuations, &eigenvalues(&m), lp.t2);
         }
         sort_least_damped_first(&mut modes);
