@@ -115,6 +115,36 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Vec<c64> {
     eigen_real(Balanced::new(m).matrix.as_ref(), false).0
 }
 
+/// Inverse iterations at most in [`nearest_eigenvalue`].
+const INVERSE_ITERATIONS: usize = 40;
+
+/// The eigenvalue of a real square matrix nearest to `sigma`, by inverse iteration with the fixed
+/// shift sigma on the balanced matrix (the Rayleigh quotient of (B - sigma I)^-1 for the estimate);
+/// None unless it has converged to an eigenpair (residual |B x - lambda x| below 1e-12 |B|_F |x|)
+/// within [`INVERSE_ITERATIONS`] (the second nearest about as near as the nearest, say).
+pub fn nearest_eigenvalue(m: &DMatrix<f64>, sigma: c64) -> Option<c64> {
+    use faer::linalg::solvers::Solve;
+    let n = m.nrows();
+    let b = Balanced::new(m).matrix;
+    let shifted = faer::Mat::<c64>::from_fn(n, n, |i, j| c64::new(b[(i, j)], 0.0) - if i == j { sigma } else { c64::new(0.0, 0.0) });
+    let lu = shifted.partial_piv_lu();
+    let mut x = faer::Mat::<c64>::from_fn(n, 1, |i, _| c64::new(1.0, (i as f64 * 0.618_033_988_749_895).fract()));
+    x /= faer::Scale(c64::new(x.norm_l2(), 0.0));
+    let norm = b.norm_l2();
+    for _ in 0..INVERSE_ITERATIONS {
+        let y = lu.solve(&x);
+        let mu: c64 = (0..n).map(|i| x[(i, 0)].conj() * y[(i, 0)]).sum();
+        let lambda = sigma + c64::new(1.0, 0.0) / mu;
+        x = &y * faer::Scale(c64::new(y.norm_l2().recip(), 0.0));
+        let bx = faer::Mat::<c64>::from_fn(n, 1, |i, _| (0..n).map(|j| x[(j, 0)] * b[(i, j)]).sum::<c64>());
+        let residual = (0..n).map(|i| (bx[(i, 0)] - x[(i, 0)] * lambda).norm_sqr()).sum::<f64>().sqrt();
+        if residual <= 1e-12 * norm {
+            return Some(lambda);
+        }
+    }
+    None
+}
+
 /// The largest eigenvalue modulus.
 pub fn spectral_radius(m: &DMatrix<f64>) -> f64 {
     eigenvalues(m).iter().map(|z| z.norm()).fold(0.0, f64::max)

@@ -3,7 +3,7 @@
 
 use crate::machine::MachineModel;
 use crate::describing::{DampingDerivatives, DampingPerturbation};
-use crate::modes::{eigenvalues, modes_of, sort_least_damped_first, ClosedLoopMode, Spectrum, Whirl};
+use crate::modes::{eigenvalues, modes_of, nearest_eigenvalue, sort_least_damped_first, ClosedLoopMode, Spectrum, Whirl};
 use crate::parallel::map_in_parallel;
 use crate::response::{compliance, sensitivities, Resolvent};
 use crate::sampled::{PeriodMap, SampledLoop};
@@ -106,7 +106,12 @@ pub fn closed_loop_with(model: &MachineModel, rpm: f64, how: DescribingFunction)
                     members.iter().map(|&j| spectrum.first_order(left, &difference, index[j])).collect()
                 }
             };
-            take_nearest(&mut modes, members, &continuations, &eigenvalues(&m), lp.t2);
+            // One member (a forward mode near its critical speed, typically): the eigenvalue
+            // nearest to its continuation by inverse iteration; else, and for the reference
+            // `Exact`, the whole spectrum.
+            let nearest = (members.len() == 1 && how == DescribingFunction::Perturbed).then(|| nearest_eigenvalue(&m, continuations[0])).flatten();
+            let values = nearest.map_or_else(|| eigenvalues(&m), |v| vec![if v.im < 0.0 { v.conj() } else { v }]);
+            take_nearest(&mut modes, members, &continuations, &values, lp.t2);
         }
         sort_least_damped_first(&mut modes);
     }
