@@ -12,7 +12,7 @@ the averaged amplifier, test stand and RSM, at 0 and 3600 rpm:
   all, changes its decay);
 - the linear sensitivity G_s peaks within 0.5 dB and 2% in frequency of the stepped-sine
   measurement (rotoramb.scenarios.sensitivity) around the peak, test stand and RSM;
-- the eigenvalue stability map of the test stand equals the co-simulated one (the stability-map
+- the eigenvalue stability map of each machine equals the co-simulated one (the stability-map
   scenario's quick grid) except within one grid cell of the boundary;
 - bad input is refused naming the option, and an unstable loop is a result naming its modes.
 
@@ -245,14 +245,15 @@ def test_linear_sensitivity_peak_matches_the_stepped_sine(name, tmp_path):
               f"(settled {settle:.2f} s), linear {20 * math.log10(g[k]):.2f} dB at {f[k]:.2f} Hz")
 
 
-def test_linear_stability_map_equals_the_cosimulated_one_but_at_the_boundary(tmp_path):
-    """The test stand's map on the scenario's quick grid (9 x 7, averaged amplifiers): the
+@pytest.mark.parametrize("name", ["test-stand", "rsm"])
+def test_linear_stability_map_equals_the_cosimulated_one_but_at_the_boundary(name, tmp_path):
+    """Each machine's map on the scenario's quick grid (9 x 7, averaged amplifiers): the
     eigenvalue map classifies every point as the co-simulations do, except within one grid cell of
     the eigenvalue boundary."""
     from rotoramb.scenarios import stability_map as sm
     from rotoramb.scenarios.common import Context
 
-    m = Machine(EXAMPLES["test-stand"])
+    m = Machine(EXAMPLES[name])
     a, b = sm.default_grid(m, quick=True)
     params = {"amplifier.averaged": True}
     ctx = Context(machine=m.path, out=tmp_path / "out", progress=False)
