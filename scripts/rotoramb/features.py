@@ -14,6 +14,9 @@ Per axis, of Y_s and of I* over the analysis window:
 - `<s>_noise`: the noise per DFT line, sqrt(mean |2 X_j / N|^2) over the lines above 3.5x that are
   not multiples of the rotation frequency (the median of |2 X_j / N|^2 over ln 2: white noise of
   variance s^2 gives 2 s / sqrt(N));
+- `<s>_<k>x_noise`, `<s>_sub_noise`: the same over the lines within half an order of kx, and over
+  the sub-synchronous band (`band_noise`): the noise as the closed loop shapes it where the lines
+  are measured;
 - `I_Ys_1x_phase_deg`, `I_Ys_1x_gain`: phase and magnitude of I*_1 / Y_s,1 (A/m), the bearing's
   dynamic response at 1x, which no choice of the time origin changes.
 Per bearing: the 1x orbit of (Y_s,y, Y_s,z): forward and backward circle radii
@@ -121,6 +124,24 @@ def line_noise(x: np.ndarray, h: float, f_rot: float, above: float = 3.5) -> flo
     return float(math.sqrt(np.median(p) / math.log(2)))
 
 
+def band_noise(x: np.ndarray, h: float, f_rot: float, lo: float, hi: float) -> float:
+    """The noise per DFT line near a line of interest, as `line_noise` but over the lines
+    lo f_rot < f < hi f_rot (orders) that are not within 1.5 lines of a multiple of f_rot: the
+    noise the loop leaves around the 1x, 2x, 3x lines and in the sub-synchronous band, which
+    through the closed loop is not the white sensor noise above 3.5x (nan when the band holds
+    no such line)."""
+    X = np.fft.rfft(x - np.mean(x))
+    f = np.fft.rfftfreq(len(x), d=h)
+    df = f[1] - f[0] if len(f) > 1 else math.inf
+    order = f / f_rot
+    off_harmonic = np.abs(order - np.round(order)) * f_rot > 1.5 * df
+    sel = (f > lo * f_rot) & (f < hi * f_rot) & (f > 0) & off_harmonic
+    if not np.any(sel):
+        return math.nan
+    p = (2.0 * np.abs(X[sel]) / len(x)) ** 2
+    return float(math.sqrt(np.median(p) / math.log(2)))
+
+
 def subsync_rms(x: np.ndarray, h: float, f_rot: float, below: float = SUBSYNC_BELOW) -> float:
     """RMS of the components 0 < f < below * f_rot of x (rectangular window)."""
     X = np.fft.rfft(x - np.mean(x))
@@ -192,6 +213,9 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
                 out[f"{p}_sub_amp_{unit}"] = amp * scale
                 out[f"{p}_sub_order"] = order
                 out[f"{p}_noise_{unit}"] = line_noise(x, h, f_rot) * scale
+                for k in HARMONICS:
+                    out[f"{p}_{k}x_noise_{unit}"] = band_noise(x, h, f_rot, k - 0.5, k + 0.5) * scale
+                out[f"{p}_sub_noise_{unit}"] = band_noise(x, h, f_rot, 0.0, SUBSYNC_BELOW) * scale
             if ("Ys", 1) in comp and ("I", 1) in comp:
                 Y1, I1 = comp[("Ys", 1)], comp[("I", 1)]
                 ratio = I1 / Y1 if abs(Y1) > 0 else complex(math.nan, math.nan)

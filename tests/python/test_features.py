@@ -9,7 +9,8 @@ against synthetic signals whose amplitudes, phases and frequencies are known exa
 - an orbit y = a cos phi, z = b sin phi has ellipticity b / a and whirls forward; with z = -b sin
   phi backward;
 - touchdowns counted from a counter and from a contact flag with a known number of rising edges;
-- white noise of RMS s gives a line noise of 2 s / sqrt(N);
+- white noise of RMS s gives a line noise of 2 s / sqrt(N), above 3.5x and, beside strong
+  harmonics, around 2x and in the sub-synchronous band;
 - bad recordings: each refused with an error naming the column.
 """
 
@@ -108,6 +109,21 @@ def test_line_noise_of_white_noise():
     # a relative standard error of 1 / (ln 2 sqrt(n)) ~ 1.1%, its square root half that: 5% is
     # about ten standard errors.
     assert est == pytest.approx(2 * s / math.sqrt(len(t)), rel=0.05)
+
+
+def test_band_noise_of_white_noise_beside_lines():
+    # The noise around 2x and in the sub-synchronous band: white noise of RMS s gives 2 s / sqrt(N)
+    # per line there too, and strong 1x-3x lines on their exact bins do not enter it. About 180
+    # lines within half an order of 2x over 200 revolutions, less the harmonics' own: the median's
+    # relative error of the amplitude is about 1 / (2 ln 2 sqrt(180)) ~ 5%; 20% is four of them.
+    t, w = timebase(n_rev=200)
+    s = 0.5e-6
+    phi = 2 * math.pi * F_ROT * (t - t[0])
+    x = np.random.default_rng(11).normal(0.0, s, len(t)) + 50e-6 * np.cos(phi) + 20e-6 * np.cos(2 * phi) + 5e-6 * np.cos(3 * phi)
+    expected = 2 * s / math.sqrt(len(t))
+    assert F.band_noise(x, H, F_ROT, 1.5, 2.5) == pytest.approx(expected, rel=0.2)
+    assert F.band_noise(x, H, F_ROT, 0.0, F.SUBSYNC_BELOW) == pytest.approx(expected, rel=0.2)
+    assert math.isnan(F.band_noise(x[:400], H, F_ROT, 1.9, 2.1))  # two revolutions: no line there but 2x's
 
 
 def test_window_is_the_last_whole_revolutions():
