@@ -49,16 +49,43 @@ SPEED_TOLERANCE = 0.05
 """How far outside the database's speed grid a recording may be (relative), matched to the
 nearest grid speed."""
 OOD_ALPHA = 1e-3
+"""No hypothesis fits when the best one's chi2 exceeds the chi-square quantile 1 - OOD_ALPHA."""
+DETECTION_ALPHA = 0.01
+"""The detection step's false-alarm level: a healthy machine is called faulty with this
+probability (`_decide`)."""
 NOISE_LINES = 3.0
 """a0 >= NOISE_LINES x the recording's noise per DFT line."""
 RESOLUTION = {"Ys": 1e-4, "I": 1e-4}
 """Amplitude resolution a0 relative to the magnet gap S0 (Y_s) and to the bias current I0 (I*)."""
-FLOORS = {"mean": 1.0, "amp": 0.04, "gain": 0.01, "phase": 2.0, "ellipticity": 0.05, "touchdowns": 0.1}
+NOISE_RESOLUTION = 1e-6
+"""The noise features' resolution relative to the magnet gap S0."""
+AMPLITUDES = ("amp1", "amp2", "amp3", "sub")
+FLOORS = {"mean": 1.0, "amp1": 0.04, "amp2": 0.04, "amp3": 0.04, "sub": 0.15, "noise": 0.0, "gain": 0.001,
+          "phase": 0.05, "noise_gain": 0.0, "ellipticity": 0.05, "touchdowns": 0.1}
 """The model's tolerance per feature type: means in units of a0, log10 amplitudes and gains in
 decades, phases in degrees, ellipticity, log10(1 + touchdowns)."""
-MEAN_TOLERANCE = 0.05
-"""The relative tolerance of a mean (a static deflection under a load scales with the magnets'
-force constants, so with their L0, known to a few per cent)."""
+OFFSET_FLOORS = {"gain": 0.003, "phase": 0.3}
+"""The 1x response's tolerance at a bearing sampled between the communication points (a
+`sampling_offset`): its controller takes the line through the last two inputs, off by
+O(Y'' h^2), so I*/Y_s depends on the signal too, not on the controller alone."""
+L0_TOLERANCE = 0.05
+"""The magnets' inductance L0 as known: within +-5% of the machine file's."""
+MEAN_TOLERANCE = {"Ys": L0_TOLERANCE / math.sqrt(3), "I": L0_TOLERANCE / math.sqrt(3)}
+"""The relative tolerance of a mean, per signal: a static deflection or current under a load
+scales with the magnets' force constants, so with L0; the standard deviation of a uniform
++-L0_TOLERANCE (the development runs measured 2.0-2.5% on the loaded axes of both machines)."""
+NEUTRAL_REACH = 0.25
+"""A fault hypothesis reaches from its kind's smallest level towards the no-fault value by this
+fraction of the distance (the healthy template is the no-fault end of that segment): the
+database's range, as the blind test draws it (a side with one level: within a quarter of its
+distance to the no-fault value). A smaller fault is below what the database is built to detect;
+letting it in would let every kind's first segment fit the machine's own scatter, and a blend of
+a severe fault's template with the healthy one far from either is no machine at all."""
+EXTRAPOLATION = 0.25
+"""How far beyond its outermost level a kind's severity is fitted, in units of the last segment
+(the segment from the no-fault value for a side with one level)."""
+NOISE_ESTIMATE = 0.02
+"""The scatter of a noise-per-line estimate in decades."""
 HEALTHY = "healthy"
 
 
@@ -77,21 +104,48 @@ class Feature:
 
 
 def feature_space(layout: Layout, columns) -> list[Feature]:
-    """The features of the layout that `columns` (a recording's or the database's) hold."""
+    """The features of the layout that `columns` (a recording's or the database's) hold.
+
+    I* is the controller's output, I* = C(z) Y_s for its (linear, sampled) law C: every line of
+    I* is C at that line's frequency times the line of Y_s, so the amplitudes of I* repeat those
+    of Y_s. Of I* the space takes only what C does not fix from Y_s: its mean (the integral's
+    static current, the bearing's static force) and the controller's response itself, at 1x
+    (gain, phase) and over the noise band (`I_Ys_noise_gain`)."""
     have = set(columns)
     out = []
     for b in layout.bearings:
         for ax in ("y", "z"):
-            for s, (unit, _) in feats.SIGNALS.items():
-                p = f"{b}.{ax}.{s}"
-                out.append(Feature(f"{p}_mean_{unit}", "mean", s, b))
-                out += [Feature(f"{p}_{k}x_amp_{unit}", "amp", s, b) for k in feats.HARMONICS]
-                out.append(Feature(f"{p}_sub_amp_{unit}", "amp", s, b))
-            out.append(Feature(f"{b}.{ax}.I_Ys_1x_gain", "gain", None, b))
-            out.append(Feature(f"{b}.{ax}.I_Ys_1x_phase_deg", "phase", None, b))
+            p = f"{b}.{ax}"
+            out.append(Feature(f"{p}.Ys_mean_um", "mean", "Ys", b))
+            out += [Feature(f"{p}.Ys_{k}x_amp_um", f"amp{k}", "Ys", b) for k in feats.HARMONICS]
+            out.append(Feature(f"{p}.Ys_sub_amp_um", "sub", "Ys", b))
+            out.append(Feature(f"{p}.Ys_noise_um", "noise", "Ys", b))
+            out.append(Feature(f"{p}.I_mean_A", "mean", "I", b))
+            out.append(Feature(f"{p}.I_Ys_1x_gain", "gain", None, b))
+            out.append(Feature(f"{p}.I_Ys_1x_phase_deg", "phase", None, b))
+            out.append(Feature(f"{p}.{NOISE_GAIN}", "noise_gain", None, b))
         out.append(Feature(f"{b}.orbit_ellipticity", "ellipticity", None, b))
         out.append(Feature(f"{b}.touchdown_count", "touchdowns", None, b))
     return [f for f in out if f.column in have]
+
+
+NOISE_GAIN = "I_Ys_noise_gain"
+"""The derived feature I*'s noise per line over Y_s's (A/um): the controller's gain over the
+noise band."""
+
+
+def with_derived(values):
+    """`values` (a feature dict or the database's table) with the derived `<b>.<ax>.I_Ys_noise_gain`
+    beside every pair of `<b>.<ax>.I_noise_A` and `<b>.<ax>.Ys_noise_um`."""
+    keys = list(values.keys()) if isinstance(values, dict) else list(values.columns)
+    for k in keys:
+        if k.endswith(".Ys_noise_um"):
+            axis = k[:-len(".Ys_noise_um")]
+            i = f"{axis}.I_noise_A"
+            if i in keys:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    values[f"{axis}.{NOISE_GAIN}"] = values[i] / values[k]
+    return values
 
 
 @dataclass
@@ -113,7 +167,7 @@ class Database:
                 raise DatabaseError(f"{folder}: not a campaign output (no {f.name}); run scripts/campaign first")
         summary = json.loads(summary_file.read_text())
         df = pd.read_parquet(table_file)
-        df = df[df["status"] == "ok"].reset_index(drop=True)
+        df = with_derived(df[df["status"] == "ok"].reset_index(drop=True).copy())
         if df.empty:
             raise DatabaseError(f"{folder}: the campaign has no finished case")
         if not (df["kind"] == HEALTHY).any():
@@ -142,11 +196,13 @@ class Diagnosis:
     """{"best": the best hypothesis's template, "healthy": the healthy one's}, in feature space."""
     nearby: np.ndarray | None = None
     """The database's cases at the grid speed nearest to the recording's, in feature space."""
+    detection: dict = field(default_factory=dict)
+    """The detection step (`_decide`): detected, healthy_chi2, threshold, alpha."""
 
     def to_json(self) -> dict:
         keys = ("fault", "target", "severity", "score")
         out = {"hypotheses": [{k: h[k] for k in keys} for h in self.hypotheses] if self.fits else [],
-               "fits": self.fits, "speed_rpm": self.speed_rpm, "n_features": self.n_features,
+               "fits": self.fits, "detection": self.detection, "speed_rpm": self.speed_rpm, "n_features": self.n_features,
                "chi2_threshold": self.chi2_threshold, "closest": {**{k: self.closest[k] for k in keys}, "chi2": self.closest["chi2"]}}
         if not self.fits:
             out["verdict"] = "no hypothesis fits"
@@ -187,31 +243,84 @@ class Classifier:
                 out[(b.name, "I")] = max(out[(b.name, "I")], float(np.median(gains)) * out[(b.name, "Ys")] * 1e-6)
         return out
 
-    @staticmethod
-    def noise_lines(f: Feature, measured: dict, revolutions: int) -> tuple[float, float]:
-        """(noise per DFT line of the feature's signal in the recording, the number of lines its
-        amplitude is the largest of): 1 for a harmonic, the sub-synchronous band's lines for
-        `_sub_amp`."""
-        if f.kind != "amp":
-            return 0.0, 1.0
-        axis_signal = f.column.rsplit("_", 3)[0]  # <b>.<ax>.<signal>
-        unit = feats.SIGNALS[f.signal][0]
-        eps = measured.get(f"{axis_signal}_noise_{unit}", math.nan)
-        lines = max(1.0, math.ceil(feats.SUBSYNC_BELOW * revolutions) - 1.0) if "_sub_amp_" in f.column else 1.0
-        return (float(eps) if np.isfinite(eps) else 0.0), lines
+    def noise_floor(self, measured: dict) -> dict[str, float]:
+        """The recording's common noise per DFT line of each signal (Ys, I): the median over its
+        axes. The sensors of a machine are alike and a fault acts on one axis, so the median is
+        the noise a database case, run without noise, would show in this recording."""
+        out = {}
+        for s, (unit, _) in feats.SIGNALS.items():
+            v = [measured.get(f"{b.name}.{ax}.{s}_noise_{unit}", math.nan) for b in self.machine.radial for ax in ("y", "z")]
+            v = [x for x in v if np.isfinite(x)]
+            out[s] = float(np.median(v)) if v else 0.0
+        return out
 
-    def transform(self, f: Feature, values: np.ndarray, a0: dict, direction: np.ndarray | None = None,
-                  noise: tuple[float, float] = (0.0, 1.0)) -> np.ndarray:
-        """The feature's values in the feature space (`direction`: the orbit directions, for the
-        signed ellipticity; `noise` (eps, M): a template's amplitude as it would be measured with
-        the recording's noise, sqrt(a^2 + eps^2 H_M), H_M = sum 1/k for k <= M the mean of the
-        largest of M unit exponentials (the lines' |2 X / N|^2 of white noise))."""
-        v = np.asarray(values, float)
-        if f.kind == "amp":
-            eps, m = noise
-            if eps > 0:
-                v = np.sqrt(v ** 2 + eps ** 2 * float(np.sum(1.0 / np.arange(1, int(m) + 1))))
-            return np.log10(v + a0[(f.bearing, f.signal)])
+    @staticmethod
+    def local_noise(space: list[Feature], measured: dict) -> dict[str, float]:
+        """Per amplitude feature, the recording's noise per line around it: the axis's
+        `_<k>x_noise` or `_sub_noise` (the loop's noise there), else its noise above 3.5x; 0
+        when neither is there."""
+        out = {}
+        for f in space:
+            if f.kind not in AMPLITUDES:
+                continue
+            unit = feats.SIGNALS[f.signal][0]
+            stem = f.column[:-len(f"_amp_{unit}")]
+            axis = f.column.rsplit(".", 1)[0]
+            for key in (f"{stem}_noise_{unit}", f"{axis}.{f.signal}_noise_{unit}"):
+                v = measured.get(key, math.nan)
+                if np.isfinite(v):
+                    out[f.column] = float(v)
+                    break
+            else:
+                out[f.column] = 0.0
+        return out
+
+    def noise_resolution(self, f: Feature) -> float:
+        """The smallest noise per line the noise features resolve: NOISE_RESOLUTION of the bearing's
+        magnet gap S0 (um)."""
+        b = next(b for b in self.machine.radial if b.name == f.bearing)
+        return NOISE_RESOLUTION * b.magnet.S0 * 1e6
+
+    @staticmethod
+    def lines(f: Feature, revolutions: int) -> float:
+        """The number of DFT lines an amplitude is the largest of: 1 for a harmonic, the
+        sub-synchronous band's lines for `_sub_amp`."""
+        return max(1.0, math.ceil(feats.SUBSYNC_BELOW * revolutions) - 1.0) if f.kind == "sub" else 1.0
+
+    def template(self, f: Feature, table: pd.DataFrame, a0: dict, floor: dict, local: dict, revolutions: int) -> np.ndarray:
+        """The database's cases in the feature space as this recording would measure them: a
+        database case runs without noise, so an amplitude is taken with the recording's noise
+        per line around it, eps (`local_noise`), as sqrt(a^2 + eps^2 H_M), H_M = sum 1/k for k <= M
+        the mean of the largest of M unit exponentials (the lines' |2 X / N|^2 of noise); the noise
+        above 3.5x as hypot(noise, eps0) with eps0 the recording's common noise floor
+        (`noise_floor`); the noise gain as the ratio of the two signals' such noises."""
+        v = table[f.column].to_numpy(float) if f.column in table else None
+        if f.kind in AMPLITUDES:
+            eps = local[f.column]
+            h = float(np.sum(1.0 / np.arange(1, int(self.lines(f, revolutions)) + 1)))
+            return np.log10(np.sqrt(v ** 2 + eps ** 2 * h) + a0[(f.bearing, f.signal)])
+        if f.kind == "noise":
+            return np.log10(np.hypot(v, floor["Ys"]) + self.noise_resolution(f))
+        if f.kind == "noise_gain":
+            axis = f.column[:-len(NOISE_GAIN) - 1]
+            i, y = table[f"{axis}.I_noise_A"].to_numpy(float), table[f"{axis}.Ys_noise_um"].to_numpy(float)
+            return np.log10(np.hypot(i, floor["I"]) / (np.hypot(y, floor["Ys"]) + self.noise_resolution(f)))
+        return self._common(f, v, _directions(f, table))
+
+    def measured(self, f: Feature, measured: dict, a0: dict) -> float:
+        """The recording's value of the feature in the feature space."""
+        v = np.array([measured[f.column]], float)
+        if f.kind in AMPLITUDES:
+            return float(np.log10(v + a0[(f.bearing, f.signal)])[0])
+        if f.kind == "noise":
+            return float(np.log10(v + self.noise_resolution(f))[0])
+        if f.kind == "noise_gain":
+            axis = f.column[:-len(NOISE_GAIN) - 1]
+            return float(math.log10(measured[f"{axis}.I_noise_A"] / (measured[f"{axis}.Ys_noise_um"] + self.noise_resolution(f))))
+        return float(self._common(f, v, _directions(f, measured))[0])
+
+    @staticmethod
+    def _common(f: Feature, v: np.ndarray, direction: np.ndarray | None) -> np.ndarray:
         if f.kind == "gain":
             return np.log10(v)
         if f.kind == "touchdowns":
@@ -220,29 +329,69 @@ class Classifier:
             return v * direction
         return v
 
+    def noise_sigma(self, f: Feature, measured: dict, a0: dict, local: dict) -> float:
+        """The recording's noise in the feature. A line of amplitude a with complex noise of mean
+        power eps^2 scatters by eps / sqrt(2) in amplitude (its radial part; Rayleigh's 0.46 eps
+        without a line), so a log amplitude by eps / (sqrt(2) (a + a0) ln 10), eps the noise per
+        line around it (`local_noise`). A mean (the DC line, real) by eps / 2 with eps the noise
+        per line of the sub-synchronous band, the nearest to DC. The 1x response I*/Y_s by the
+        relative noise of the Y_s line, eps / |Y_s,1| with eps the noise above 3.5x (the loop's
+        noise near 1x is in I* as C makes it of the one in Y_s, so it leaves the ratio), as an
+        angle in degrees or in decades. A noise by the estimator's scatter (`NOISE_ESTIMATE`)."""
+        axis = f.column.rsplit(".", 1)[0]
+        if f.kind in AMPLITUDES:
+            return float(local[f.column] / (math.sqrt(2) * (measured[f.column] + a0[(f.bearing, f.signal)]) * math.log(10)))
+        if f.kind == "mean":
+            eps = measured.get(f"{axis}.{f.signal}_sub_noise_{feats.SIGNALS[f.signal][0]}", math.nan)
+            return float(eps) / 2 if np.isfinite(eps) else 0.0
+        if f.kind in ("gain", "phase"):
+            eps = measured.get(f"{axis}.Ys_noise_um", math.nan)
+            y1 = measured.get(f"{axis}.Ys_1x_amp_um", math.nan)
+            if not (np.isfinite(eps) and np.isfinite(y1) and y1 > 0):
+                return 0.0
+            rel = eps / y1
+            return math.degrees(rel) if f.kind == "phase" else rel / math.log(10)
+        if f.kind == "noise":
+            return NOISE_ESTIMATE
+        if f.kind == "noise_gain":
+            return math.sqrt(2) * NOISE_ESTIMATE
+        return 0.0
+
     def floor(self, f: Feature, a0: dict, value: float) -> float:
-        """The model's tolerance of the feature; for a mean, a0 and MEAN_TOLERANCE of the
+        """The model's tolerance of the feature (`FLOORS`); for a mean, a0 and MEAN_TOLERANCE of the
         recording's value in quadrature."""
         if f.kind == "mean":
-            return math.hypot(FLOORS["mean"] * a0[(f.bearing, f.signal)], MEAN_TOLERANCE * value)
+            return math.hypot(FLOORS["mean"] * a0[(f.bearing, f.signal)], MEAN_TOLERANCE[f.signal] * value)
+        if f.kind in OFFSET_FLOORS and any(b.name == f.bearing and b.t0 for b in self.machine.radial):
+            return OFFSET_FLOORS[f.kind]
         return FLOORS[f.kind]
+
+    def space(self, measured: dict) -> list[Feature]:
+        """The features of the recording that the database's healthy cases have."""
+        table = self.db.table
+        healthy = table["kind"] == HEALTHY
+        out = []
+        for f in feature_space(self.layout, measured):
+            if f.column not in table.columns or not np.isfinite(measured[f.column]):
+                continue
+            if f.kind == "noise_gain" and not all(np.isfinite(measured[f.column[:-len(NOISE_GAIN)] + c]) for c in ("I_noise_A", "Ys_noise_um")):
+                continue
+            if table.loc[healthy, f.column].notna().all():
+                out.append(f)
+        return out
 
     def diagnose(self, measured: dict, revolutions: int) -> Diagnosis:
         db = self.db
-        space = [f for f in feature_space(self.layout, measured) if f.column in db.table.columns
-                 and np.isfinite(measured[f.column]) and db.table[f.column].notna().all()]
+        measured = with_derived(dict(measured))
+        space = self.space(measured)
         if not space:
             raise RecordingError("the recording has no feature that the database has")
         a0 = self.resolutions(measured)
-        X = np.empty((len(db.table), len(space)))
-        x = np.empty(len(space))
-        noise_sigma = np.zeros(len(space))
-        for j, f in enumerate(space):
-            eps, lines = self.noise_lines(f, measured, revolutions)
-            X[:, j] = self.transform(f, db.table[f.column].to_numpy(), a0, _directions(f, db.table), (eps, lines))
-            x[j] = self.transform(f, np.array([measured[f.column]]), a0, _directions(f, measured))[0]
-            if f.kind == "amp":
-                noise_sigma[j] = eps / ((measured[f.column] + a0[(f.bearing, f.signal)]) * math.log(10))
+        floor_noise = self.noise_floor(measured)
+        local = self.local_noise(space, measured)
+        X = np.column_stack([self.template(f, db.table, a0, floor_noise, local, revolutions) for f in space])
+        x = np.array([self.measured(f, measured, a0) for f in space])
+        noise_sigma = np.array([self.noise_sigma(f, measured, a0, local) for f in space])
         phase = np.array([f.kind == "phase" for f in space])
         speed = float(measured["speed_rpm"])
         base = np.sqrt(np.array([self.floor(f, a0, measured[f.column]) for f in space]) ** 2
@@ -251,6 +400,10 @@ class Classifier:
         mus: dict[tuple, np.ndarray] = {}
         sigmas_of: dict[tuple, np.ndarray] = {}
         reached = False
+        healthy_at = self._healthy_templates(X, speed, phase)
+        chi2_common: dict[tuple, float] = {}
+        """Per hypothesis its best chi2 with the healthy scatter alone (`base`): the detection's
+        likelihood ratio compares every hypothesis under the same sigma."""
         for key, g in db.table.groupby(["fault", "kind", "target", *db.loads], sort=False):
             params = dict(zip(["fault", "kind", "target", *db.loads], key))
             levels, frames = [], []
@@ -262,15 +415,25 @@ class Classifier:
             reached = reached or bool(levels)
             if not levels:
                 continue
+            kind = FAULT_KINDS.get(params["kind"])
+            neutral = kind.neutral if kind and params["kind"] != HEALTHY else None
+            own = [s for s, _ in levels]
+            healthy_mu = healthy_at.get(tuple(params[k] for k in db.loads))
+            if neutral is not None and healthy_mu is not None and neutral not in own:
+                levels = sorted(levels + [(float(neutral), healthy_mu)], key=lambda lv: lv[0])
             sigma = np.sqrt(base ** 2 + _loo_rms(frames, X, phase) ** 2)
             log_norm = float(np.sum(np.log(sigma / base)))
-            kind = FAULT_KINDS.get(params["kind"])
-            for sev, mu, chi2 in _best_on_segments(levels, x, sigma, phase, kind.neutral if kind else None):
-                h = (params["fault"], params["target"])
+            h = (params["fault"], params["target"])
+            common = min((chi2 for sev, _, chi2 in _best_on_segments(levels, x, base, phase, neutral)
+                          if neutral is None or sev != neutral), default=math.inf)
+            chi2_common[h] = min(chi2_common.get(h, math.inf), common)
+            for sev, mu, chi2 in _best_on_segments(levels, x, sigma, phase, neutral):
+                if neutral is not None and sev == neutral:
+                    continue  # the no-fault end of a segment is the healthy hypothesis
                 nll = 0.5 * chi2 + log_norm
                 if h not in best or nll < best[h]["nll"]:
                     best[h] = {"fault": params["fault"], "kind": params["kind"], "target": params["target"],
-                               "severity": sev, "level": _nearest_level([s for s, _ in levels], sev), "chi2": chi2, "nll": nll,
+                               "severity": sev, "level": _nearest_level(own, sev), "chi2": chi2, "nll": nll,
                                "load": {k: float(params[k]) for k in db.loads}}
                     mus[h] = mu
                     sigmas_of[h] = sigma
@@ -278,26 +441,82 @@ class Classifier:
             grid = sorted(set(db.table["speed_rpm"]))
             raise RecordingError(f"`spin.speed`: {speed:.6g} rpm is outside the database's speeds {grid[0]:g}-{grid[-1]:g} rpm "
                                  f"(+-{100 * SPEED_TOLERANCE:g}%)")
-        ranked = sorted(best.values(), key=lambda h: h["nll"])
-        c = np.array([h["nll"] for h in ranked])
-        w = np.exp(-(c - c[0]))
-        for h, p in zip(ranked, w / w.sum()):
-            h["score"] = float(p)
-        threshold = chi2_quantile(1.0 - OOD_ALPHA, len(space))
+        n = len(space)
+        for h, v in best.items():
+            v["chi2_common"] = chi2_common[h]
+        ranked, detection = _decide(list(best.values()), n)
+        threshold = chi2_quantile(1.0 - OOD_ALPHA, n)
         top = ranked[0]
-        healthy = next(h for h in ranked if h["kind"] == HEALTHY) if any(h["kind"] == HEALTHY for h in ranked) else top
+        healthy = next((h for h in ranked if h["kind"] == HEALTHY), top)
         grid = db.table["speed_rpm"].to_numpy()
         near = grid[np.argmin(np.abs(grid - speed))]
         refs = {"best": mus[(top["fault"], top["target"])], "healthy": mus[(healthy["fault"], healthy["target"])]}
-        return Diagnosis(ranked, bool(top["chi2"] <= threshold), threshold, len(space), speed,
+        return Diagnosis(ranked, bool(top["chi2"] <= threshold), threshold, n, speed,
                          {f.column: float(v) for f, v in zip(space, x)}, {f.column: float(s) for f, s in zip(space, sigmas_of[(top["fault"], top["target"])])},
-                         top, refs, X[grid == near])
+                         top, refs, X[grid == near], detection)
+
+    def _healthy_templates(self, X: np.ndarray, speed: float, phase: np.ndarray) -> dict[tuple, np.ndarray]:
+        """The healthy template at the recording's speed per load level (the loads' values in
+        `db.loads` order): the no-fault end of every fault kind's severity scale."""
+        healthy = self.db.table[self.db.table["kind"] == HEALTHY]
+        groups = healthy.groupby(self.db.loads, sort=False) if self.db.loads else [((), healthy)]
+        out = {}
+        for key, g in groups:
+            mu = _interpolate(g["speed_rpm"].to_numpy(), X[g.index.to_numpy()], speed, phase)
+            if mu is not None:
+                out[key if isinstance(key, tuple) else (key,)] = mu
+        return out
 
     def _healthy_scatter(self, X: np.ndarray, phase: np.ndarray) -> np.ndarray:
         """The RMS leave-one-out interpolation error over the healthy cases of every load level."""
         healthy = self.db.table[self.db.table["kind"] == HEALTHY]
         groups = healthy.groupby(self.db.loads, sort=False) if self.db.loads else [((), healthy)]
         return _loo_rms([g for _, g in groups], X, phase)
+
+
+def glr_threshold(alpha: float, hypotheses: int) -> float:
+    """The generalized likelihood ratio's threshold: the chi-square quantile with one degree of
+    freedom (a fault hypothesis fits one severity more than the healthy one) at 1 - alpha /
+    hypotheses, Bonferroni's bound for the best of that many."""
+    z = NormalDist().inv_cdf(1.0 - alpha / (2.0 * max(1, hypotheses)))
+    return z * z
+
+
+def _decide(hypotheses: list[dict], n_features: int) -> tuple[list[dict], dict]:
+    """Detect, then isolate. Detection tests the healthy hypothesis (at its best load) at the
+    false-alarm level DETECTION_ALPHA, split between two tests: the omnibus one, its chi2 beyond
+    the chi-square quantile 1 - alpha/2 for the number of features (the features do not fit a
+    healthy machine, whatever the fault), and the generalized likelihood ratio, the healthy
+    hypothesis's chi2 less the best fault hypothesis's, both under the healthy scatter alone
+    (`chi2_common`: a pure test of a mean shift along a fault's direction, chi-square with one
+    degree of freedom, the fitted severity, on a healthy machine), beyond
+    `glr_threshold(alpha/2, the fault hypotheses)` (a fault of the database explains the features
+    significantly better: a fault that moves a few features far, which the omnibus test over all
+    of them dilutes). Not rejected, healthy is the
+    verdict (score 1) and the fault hypotheses follow with score 0. Rejected, the fault
+    hypotheses are ranked by their posterior among themselves (equal priors, L_h / sum L), the
+    healthy one last with score 0. Every hypothesis keeps `isolation_score`, its posterior among
+    the fault hypotheses (0 for healthy). Returns (the ranked hypotheses, the detection's numbers)."""
+    healthy = [h for h in hypotheses if h["kind"] == HEALTHY]
+    faults = sorted((h for h in hypotheses if h["kind"] != HEALTHY), key=lambda h: h["nll"])
+    if faults:
+        c = np.array([h["nll"] for h in faults])
+        w = np.exp(-(c - c[0]))
+        for h, p in zip(faults, w / w.sum()):
+            h["isolation_score"] = float(p)
+    omnibus = chi2_quantile(1.0 - DETECTION_ALPHA / 2, n_features)
+    glr_limit = glr_threshold(DETECTION_ALPHA / 2, len(faults))
+    glr = healthy[0]["chi2_common"] - min(h["chi2_common"] for h in faults) if healthy and faults else math.inf
+    detected = not healthy or healthy[0]["chi2"] > omnibus or glr > glr_limit
+    for h in healthy:
+        h["isolation_score"] = 0.0
+        h["score"] = 0.0 if detected else 1.0
+    for h in faults:
+        h["score"] = h["isolation_score"] if detected else 0.0
+    ranked = faults + healthy if detected else healthy + faults
+    info = {"detected": bool(detected), "healthy_chi2": float(healthy[0]["chi2"]) if healthy else math.nan,
+            "threshold": float(omnibus), "glr": float(glr), "glr_threshold": float(glr_limit), "alpha": DETECTION_ALPHA}
+    return ranked, info
 
 
 def _loo_rms(frames: list[pd.DataFrame], X: np.ndarray, phase: np.ndarray) -> np.ndarray:
@@ -317,7 +536,9 @@ def _loo_rms(frames: list[pd.DataFrame], X: np.ndarray, phase: np.ndarray) -> np
             res.append(r)
     if not res:
         return np.zeros(X.shape[1])
-    return np.sqrt(np.mean(np.square(res), axis=0))
+    sq = np.square(res)
+    n = np.sum(np.isfinite(sq), axis=0)
+    return np.sqrt(np.where(n > 0, np.nansum(sq, axis=0) / np.maximum(n, 1), 0.0))
 
 
 def _directions(f: Feature, source) -> np.ndarray | None:
@@ -331,37 +552,55 @@ def _directions(f: Feature, source) -> np.ndarray | None:
 
 
 def _best_on_segments(levels: list[tuple[float, np.ndarray]], x: np.ndarray, sigma: np.ndarray, phase: np.ndarray,
-                      neutral: float | None = None):
-    """(severity, template, chi2) at every database level and, between each two neighbouring
-    levels that do not straddle the kind's `neutral` severity (no fault: a gain factor of 1), at
-    the minimum of chi2 along the straight line between their templates (a quadratic in the
-    line's parameter t in [0, 1], minimised in closed form); the severity geometric in t between
-    the two levels when both are positive, else linear."""
+                      neutral: float | None = None, reach: float = NEUTRAL_REACH):
+    """(severity, template, chi2) at every level and, between each two neighbouring levels that
+    do not straddle the kind's `neutral` severity (no fault: a gain factor of 1; the healthy
+    template is the level at it, so a segment may end there), at the minimum of chi2 along the
+    straight line between their templates (a quadratic in the line's parameter t in [0, 1],
+    minimised in closed form; beyond an outermost level, t up to EXTRAPOLATION further; on a
+    segment from the no-fault value, only the fraction `reach` of it next to the level); the
+    severity geometric in t between the two levels when both are positive, else linear."""
     def chi2_of(mu):
-        r = x - mu
-        r[phase] = _wrap(r[phase])
-        return float(np.sum((r / sigma) ** 2))
+        return float(np.sum((_residual(x, mu, phase) / sigma) ** 2))
 
     for i, (s, mu) in enumerate(levels):
         yield s, mu, chi2_of(mu)
         if i + 1 == len(levels):
             break
         s2, mu2 = levels[i + 1]
-        if neutral is not None and (s - neutral) * (s2 - neutral) <= 0:
+        if neutral is not None and (s - neutral) * (s2 - neutral) < 0:
             continue
-        d = mu2 - mu
-        d[phase] = _wrap(d[phase])
-        r0 = x - mu
-        r0[phase] = _wrap(r0[phase])
+        d = _residual(mu2, mu, phase)
+        r0 = _residual(x, mu, phase)
         dd = float(np.sum((d / sigma) ** 2))
         if dd == 0:
             continue
-        t = min(1.0, max(0.0, float(np.sum(r0 * d / sigma ** 2)) / dd))
-        if 0 < t < 1:
+        lo = -EXTRAPOLATION if _outermost(levels, i, neutral) else 0.0
+        hi = 1.0 + EXTRAPOLATION if _outermost(levels, i + 1, neutral) else 1.0
+        if neutral is not None and s == neutral:
+            lo = 1.0 - reach
+        if neutral is not None and s2 == neutral:
+            hi = reach
+        t = min(hi, max(lo, float(np.sum(r0 * d / sigma ** 2)) / dd))
+        if t not in (0.0, 1.0):
             m = mu + t * d
             m[phase] = _wrap(m[phase])
             sev = s * (s2 / s) ** t if s > 0 and s2 > 0 else s + t * (s2 - s)
             yield sev, m, chi2_of(m)
+
+
+def _outermost(levels: list, i: int, neutral: float | None) -> bool:
+    """Whether level i is the last of its side: the first or the last level, not the no-fault one."""
+    return i in (0, len(levels) - 1) and (neutral is None or levels[i][0] != neutral)
+
+
+def _residual(x: np.ndarray, mu: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """x - mu, phases wrapped to +-180 deg; 0 where the template has no value (a feature the
+    hypothesis leaves undefined, such as the 1x response of a dead sensor's axis, which its
+    other features already say: no 1x line)."""
+    r = np.asarray(x, float) - mu
+    r[phase] = _wrap(r[phase])
+    return np.where(np.isfinite(r), r, 0.0)
 
 
 def _nearest_level(levels: list[float], sev: float) -> float:
@@ -404,6 +643,11 @@ def diagnose_recording(rec: Recording, db: Database) -> tuple[Diagnosis, dict]:
 def text_lines(d: Diagnosis, top: int = 5) -> list[str]:
     lines = [f"diagnosis at {d.speed_rpm:.1f} rpm over {d.n_features} features "
              f"(chi-square threshold {d.chi2_threshold:.1f} at alpha {OOD_ALPHA:g}):"]
+    if d.detection:
+        e = d.detection
+        lines.append(f"  detection at alpha {e['alpha']:g}: healthy chi2 {e['healthy_chi2']:.1f} (limit {e['threshold']:.1f}), "
+                     f"likelihood ratio of the best fault {e['glr']:.1f} (limit {e['glr_threshold']:.1f}): "
+                     + ("fault detected" if e["detected"] else "no fault detected, healthy"))
     if not d.fits:
         c = d.closest
         lines.append(f"  no hypothesis fits: the closest, {_label(c)}, has chi2 {c['chi2']:.1f}")

@@ -15,9 +15,14 @@ exported (`perturbed_machine`):
 then an operating point (a database speed x U(0.98, 1.02), a database load level), a fault
 (healthy with probability `HEALTHY_SHARE`, else one of the database's fault entries, a target
 and a severity drawn by `draw_severity`: between the entry's levels on one side of the kind's
-neutral value, log-uniform for the kinds whose severities scale geometrically), its run from t = 0 (no branching, the variant's own run-in), its
-recording, sensor noise of `NOISE_RMS` added to every Y_s channel (the FMUs' own sensor noise
-parameter is not used), and the diagnosis against the database.
+neutral value, log-uniform for the kinds whose severities scale geometrically; a random fault's
+seed drawn too, so that its stream is not the database's), its run from t = 0 (no branching, the
+variant's own run-in) with white sensor noise of `NOISE_RMS` on every radial axis through the
+rotor FMU's own `<b>.<ax>.fault.sensor_noise` from t = 0, each axis with its own
+`fault.noise_seed` drawn from the case's generator (so the controller acts on the noisy signal
+and the noise reaches I* through the loop), its recording, and the diagnosis against the
+database. A case whose run fails (the rotor reaching the magnets: a trip, no steady recording)
+is kept as such and left out of the rates.
 
 A case counts as right when the best hypothesis has the true fault label and target (a healthy
 case: healthy), and a hypothesis fits; its severity is right when the best hypothesis's level is
@@ -49,6 +54,9 @@ SCATTER = {"support_stiffness": 0.10, "L0": 0.05, "T1": 0.20}
 SPEED_OFF = 0.02
 NOISE_RMS = 0.5e-6  # m
 HEALTHY_SHARE = 0.25
+SEEDED_KINDS = ("sensor_noise", "lost_samples", "jitter")
+"""The kinds whose entry's `seed` sets a random stream: a blind case draws its own."""
+SEED_RANGE = (1, 2 ** 31 - 1)
 
 
 @dataclass(frozen=True)
@@ -144,12 +152,27 @@ def _turned(rng, magnitude: float, phase_deg: float) -> tuple[float, float]:
     return magnitude * _factor(rng, IMBALANCE_SCALE), phase_deg + float(rng.uniform(-IMBALANCE_TURN, IMBALANCE_TURN))
 
 
-def draw_case(spec: Spec, rng: np.random.Generator) -> tuple[float, dict, dict | None]:
-    """(speed in rpm, {input: level}, the [[fault]] entry with one target and one severity, or None
-    for healthy)."""
+def draw_seed(rng: np.random.Generator) -> int:
+    return int(rng.integers(*SEED_RANGE))
+
+
+def noise_parameters(raw_machine: dict, rng: np.random.Generator) -> dict:
+    """The rotor FMU's sensor noise of `NOISE_RMS` on every radial axis, from t = 0, each axis with
+    its own seed."""
+    out = {}
+    for b in raw_machine.get("radial_amb", []):
+        for ax in ("y", "z"):
+            out[f"{b['name']}.{ax}.fault.sensor_noise"] = NOISE_RMS
+            out[f"{b['name']}.{ax}.fault.noise_seed"] = draw_seed(rng)
+    return out
+
+
+def draw_case(spec: Spec, rng: np.random.Generator, healthy_share: float = HEALTHY_SHARE) -> tuple[float, dict, dict | None]:
+    """(speed in rpm, {input: level}, the [[fault]] entry with one target, one severity and, for
+    a random fault, its own seed; or None for healthy)."""
     speed = float(rng.choice(spec.speeds_rpm)) * (1.0 + float(rng.uniform(-SPEED_OFF, SPEED_OFF)))
     inputs = {k: float(rng.choice(v)) for k, v in spec.inputs.items()}
-    if rng.uniform() < HEALTHY_SHARE or not spec.faults:
+    if rng.uniform() < healthy_share or not spec.faults:
         return speed, inputs, None
     entry = dict(spec.faults[int(rng.integers(len(spec.faults)))])
     targets = entry.get("targets")
@@ -158,6 +181,8 @@ def draw_case(spec: Spec, rng: np.random.Generator) -> tuple[float, dict, dict |
     levels = sorted(float(s) for s in entry.get("severity", []))
     if levels:
         entry["severity"] = [draw_severity(levels, FAULT_KINDS[entry["kind"]], rng)]
+    if entry["kind"] in SEEDED_KINDS:
+        entry["seed"] = draw_seed(rng)
     return speed, inputs, entry
 
 
@@ -179,51 +204,56 @@ def draw_severity(levels: list[float], kind, rng: np.random.Generator) -> float:
     return math.exp(x) if geometric else x
 
 
-def run_test_case(db_spec: str, index: int, seed: int, out: str) -> dict:
-    """One blind case: the variant machine, its FMUs, the drawn case run from t = 0, its noisy
-    recording written to `out`/recordings/<index>.parquet and its truth beside it (<index>.json).
-    Returns the truth and timings; a case whose two files exist is not run again."""
+def run_test_case(db_spec: str, index: int, seed: int, out: str, healthy_share: float = HEALTHY_SHARE) -> dict:
+    """One blind case: the variant machine, its FMUs, the drawn case run from t = 0 with the
+    sensor noise through the rotor FMU, its recording written to `out`/recordings/<index>.parquet
+    and its truth beside it (<index>.json, with `status` "ok", or "failed" and the error when the
+    run failed). Returns the truth and timings; a case whose truth exists is not run again."""
     from .recording import write_recording
 
     path = Path(out) / "recordings" / f"{index:04d}.parquet"
     truth_file = path.with_suffix(".json")
-    if path.is_file() and truth_file.is_file():
+    if truth_file.is_file() and (path.is_file() or json.loads(truth_file.read_text()).get("status") == "failed"):
         return json.loads(truth_file.read_text())
     t0 = time.perf_counter()
     spec = load_spec(db_spec)
     rng = np.random.default_rng([seed, index])
     raw = tomllib.loads(spec.machine.read_text())
     variant = perturbed_machine(raw, rng)
-    speed, inputs, entry = draw_case(spec, rng)
+    speed, inputs, entry = draw_case(spec, rng, healthy_share)
+    noise = noise_parameters(raw, np.random.default_rng([seed, index, 1]))
+    settings = replace(spec.settings, parameters={**dict(spec.settings.parameters), **noise})
     with tempfile.TemporaryDirectory(prefix="rotoramb-blind-") as tmp:
         machine = Path(tmp) / "machine.toml"
         machine.write_text(toml_dumps(variant))
         fm = fmu_build.export_fmus(machine, out_dir=Path(tmp) / "fmus")
-        one = replace(spec, machine=machine, speeds_rpm=(speed,), inputs={k: (v,) for k, v in inputs.items()},
-                      faults=(entry,) if entry else ())
-        plan = expand(one, (fm.rotor, fm.amb))
-        case = plan.cases[-1]
-        res = tasks.run_case_from_start(case, (fm.rotor, fm.amb), machine.read_text(), keep_recording=True)
-    rec = res["recording"]
-    time_ = rec.pop("time")
-    noise = np.random.default_rng([seed, index, 1])
-    for name in rec:
-        if name.endswith(".Ys"):
-            rec[name] = rec[name] + noise.normal(0.0, NOISE_RMS, len(time_))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_recording(path, time_, rec)
+        one = replace(spec, machine=machine, settings=settings, speeds_rpm=(speed,),
+                      inputs={k: (v,) for k, v in inputs.items()}, faults=(entry,) if entry else ())
+        case = expand(one, (fm.rotor, fm.amb)).cases[-1]
+        try:
+            res = tasks.run_case_from_start(case, (fm.rotor, fm.amb), machine.read_text(), keep_recording=True)
+        except Exception as e:  # noqa: BLE001 - a failed run is the case's outcome
+            res = {"error": f"{type(e).__name__}: {e}"}
     p = case.params
     truth = {"index": index, "machine": spec.name, "recording": str(path), "fault": p["fault"], "kind": p["kind"],
              "target": p["target"], "severity": p["severity"], "speed_rpm": speed, **{f"load:{k}": v for k, v in inputs.items()},
-             "seconds": time.perf_counter() - t0}
+             "status": "failed" if "error" in res else "ok", "seconds": time.perf_counter() - t0}
+    if "error" in res:
+        truth["error"] = res["error"][:2000]
+    else:
+        rec = res["recording"]
+        time_ = rec.pop("time")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_recording(path, time_, rec)
+    truth_file.parent.mkdir(parents=True, exist_ok=True)
     truth_file.write_text(json.dumps(truth) + "\n")
     return truth
 
 
-def run_test_set(db_spec: Path, n: int, seed: int, out: Path, workers: int) -> list[dict]:
+def run_test_set(db_spec: Path, n: int, seed: int, out: Path, workers: int, healthy_share: float = HEALTHY_SHARE) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(run_test_case, str(db_spec), i, seed, str(out)) for i in range(n)]
+        futures = [pool.submit(run_test_case, str(db_spec), i, seed, str(out), healthy_share) for i in range(n)]
         return [f.result() for f in futures]
 
 
@@ -345,9 +375,13 @@ def validate_blind(db_specs: list[Path], n_per_spec: list[int], seed: int, out: 
         t1 = time.perf_counter()
         truths = run_test_set(spec_path, n, seed, out / "test" / spec.name / f"seed-{seed}", workers)
         mean_s = float(np.mean([t["seconds"] for t in truths])) if truths else math.nan
+        failed = [t for t in truths if t.get("status", "ok") != "ok"]
         summary["test"][spec.name] = {"cases": n, "wall_s_now": time.perf_counter() - t1, "mean_case_s": mean_s,
-                                      "cases_per_minute": 60 * workers / mean_s}
+                                      "cases_per_minute": 60 * workers / mean_s, "failed_runs": len(failed),
+                                      "failed": [{k: t[k] for k in ("index", "fault", "target", "severity", "error")} for t in failed]}
         for truth in truths:
+            if truth in failed:
+                continue
             d, _ = diagnose_recording(read_recording(truth["recording"]), db)
             rows.append({**truth, **score(truth, d, db.levels)})
     pd.DataFrame(rows).to_csv(out / "results.csv", index=False)

@@ -1,11 +1,13 @@
 """The diagnosis (rotoramb.diagnosis, scripts/diagnose), validated blind in its reduced form:
 
 - the database: examples/campaigns/diagnosis-small.toml (the test stand at 3000, 3300, 3600 rpm;
-  healthy, imbalance, sensor bias on two axes, a gain change), 39 cases on a LocalCluster of 2;
+  healthy, imbalance, sensor bias on two axes, a gain change, and of the newer kinds a rub, sensor
+  noise, a lost coil and lost samples), 60 cases on a LocalCluster of 2;
 - the test set: 30 cases the database never saw, each on its own machine variant (a new imbalance
   distribution, support stiffness c_n +-10%, magnet L0 +-5%, sensor T1 +-20%), at a speed off the
-  grid by up to 2%, severities between the database's levels, 0.5 um RMS sensor noise on Y_s,
-  drawn with a seed the database does not use;
+  grid by up to 2%, severities between the database's levels, 0.5 um RMS sensor noise through the
+  rotor FMU's own noise parameter on every axis (so it reaches I* through the loop), drawn with a
+  seed the database does not use;
 - the issue's targets, asserted on that set: fault kind and location right in >= 90% of the fault
   cases, severity within one database level in >= 80%, healthy called healthy in >= 95%;
 - a fault the database does not hold (an axis failure) gets "no hypothesis fits", not a wrong
@@ -20,6 +22,7 @@ import json
 import math
 import subprocess
 import sys
+import tomllib
 from dataclasses import replace
 
 import numpy as np
@@ -30,8 +33,9 @@ from conftest import ROOT, exported
 from rotoramb.campaign import load_spec, tasks
 from rotoramb.campaign.spec import expand
 from rotoramb.diagnosis import Database, diagnose_recording
-from rotoramb.recording import Recording, write_recording
-from rotoramb.validation import NOISE_RMS, validate_blind
+from rotoramb import features
+from rotoramb.recording import Recording, read_recording, write_recording
+from rotoramb.validation import NOISE_RMS, noise_parameters, validate_blind
 
 SPEC = ROOT / "examples" / "campaigns" / "diagnosis-small.toml"
 DIAGNOSE = ROOT / "scripts" / "diagnose"
@@ -50,10 +54,11 @@ def validation(tmp_path_factory):
 def test_blind_reduced_validation_meets_the_targets(validation):
     out, s = validation
     db = s["databases"]["diagnosis-small"]
-    assert (db["cases"], db["ok"]) == (39, 39)
+    assert (db["cases"], db["ok"]) == (60, 60)
     r = s["result"]
     assert r["cases"] == CASES and r["healthy_cases"] >= 3 and r["fault_cases"] >= 15
     rows = pd.read_csv(out / "results.csv")
+    assert {"rub", "sensor_noise", "coil_lost", "lost_samples"} & set(rows["kind"]), rows["kind"].tolist()
     # The test set is what it claims: speeds off the grid, severities between the levels.
     grid = np.array([3000.0, 3300.0, 3600.0])
     off = np.min(np.abs(rows["speed_rpm"].to_numpy()[:, None] / grid[None, :] - 1.0), axis=1)
@@ -68,19 +73,35 @@ def test_blind_reduced_validation_meets_the_targets(validation):
     assert "| true \\ called |" in (out / "confusion.md").read_text()
 
 
+def test_the_blind_noise_goes_through_the_loop(validation):
+    # White noise of RMS s on Y_s gives 2 s / sqrt(N) per DFT line over a window of N samples
+    # (rotoramb.features.line_noise); through the loop it reaches I*, which in the database's
+    # noise-free cases holds next to none.
+    out, _ = validation
+    rows = pd.read_csv(out / "results.csv")
+    db = Database.load(out / "db" / "diagnosis-small")
+    quiet = db.table.loc[db.table["kind"] == "healthy", "lower.y.I_noise_A"].max()
+    for path in rows.loc[rows["kind"] == "healthy", "recording"]:
+        rec = read_recording(path)
+        measured, window = features.extract(rec.time, rec.channels, {"lower": None, "upper": None})
+        expected = 2 * NOISE_RMS * 1e6 / math.sqrt(window.end - window.start)
+        for ax in ("lower.y", "lower.z", "upper.y", "upper.z"):
+            assert measured[f"{ax}.Ys_noise_um"] == pytest.approx(expected, rel=0.15), (path, ax)
+            assert measured[f"{ax}.I_noise_A"] > 100 * quiet
+
+
 def recording_of(fault: dict | None, speed: float, tmp, name: str):
-    """A recording of the nominal test stand with one fault (database settings), noise on Y_s."""
+    """A recording of the nominal test stand with one fault (database settings) and the blind
+    test's sensor noise through the rotor FMU's own parameters."""
     fm = exported("test-stand")
     spec = load_spec(SPEC)
-    one = replace(spec, speeds_rpm=(speed,), faults=(fault,) if fault else ())
+    noise = noise_parameters(tomllib.loads(spec.machine.read_text()), np.random.default_rng(99))
+    settings = replace(spec.settings, parameters={**spec.settings.parameters, **noise})
+    one = replace(spec, settings=settings, speeds_rpm=(speed,), faults=(fault,) if fault else ())
     case = expand(one, (fm.rotor, fm.amb)).cases[-1]
     res = tasks.run_case_from_start(case, (fm.rotor, fm.amb), spec.machine.read_text(), keep_recording=True)
     rec = res["recording"]
     t = rec.pop("time")
-    rng = np.random.default_rng(99)
-    for k in rec:
-        if k.endswith(".Ys"):
-            rec[k] = rec[k] + rng.normal(0.0, NOISE_RMS, len(t))
     return write_recording(tmp / name, t, rec), Recording(t, rec, name)
 
 
