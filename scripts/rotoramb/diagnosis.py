@@ -144,7 +144,7 @@ def with_derived(values):
             i = f"{axis}.I_noise_A"
             if i in keys:
                 with np.errstate(divide="ignore", invalid="ignore"):
-                    values[f"{axis}.{NOISE_GAIN}"] = values[i] / values[k]
+                    values[f"{axis}.{NOISE_GAIN}"] = np.divide(values[i], values[k])  # nan for a dead sensor's 0 / 0
     return values
 
 
@@ -293,14 +293,16 @@ class Classifier:
         per line around it, eps (`local_noise`), as sqrt(a^2 + eps^2 H_M), H_M = sum 1/k for k <= M
         the mean of the largest of M unit exponentials (the lines' |2 X / N|^2 of noise); the noise
         above 3.5x as hypot(noise, eps0) with eps0 the recording's common noise floor
-        (`noise_floor`); the noise gain as the ratio of the two signals' such noises."""
+        (`noise_floor`), unless the case's signal is exactly silent (a dead sensor); the noise
+        gain as the ratio of the two signals' such noises."""
         v = table[f.column].to_numpy(float) if f.column in table else None
         if f.kind in AMPLITUDES:
             eps = local[f.column]
             h = float(np.sum(1.0 / np.arange(1, int(self.lines(f, revolutions)) + 1)))
             return np.log10(np.sqrt(v ** 2 + eps ** 2 * h) + a0[(f.bearing, f.signal)])
         if f.kind == "noise":
-            return np.log10(np.hypot(v, floor["Ys"]) + self.noise_resolution(f))
+            # A signal that is exactly silent (a dead sensor reads 0) carries no noise either.
+            return np.log10(np.where(v > 0, np.hypot(v, floor["Ys"]), v) + self.noise_resolution(f))
         if f.kind == "noise_gain":
             axis = f.column[:-len(NOISE_GAIN) - 1]
             i, y = table[f"{axis}.I_noise_A"].to_numpy(float), table[f"{axis}.Ys_noise_um"].to_numpy(float)

@@ -177,3 +177,12 @@ def test_severity_between_levels_and_speed_interpolation_are_exact_for_linear_te
     mu = _interpolate(np.array([1000.0, 2000.0]), rows, 1250.0, phase)
     assert mu[:2] == pytest.approx([2.5, 15.0]) and mu[2] == pytest.approx(175.0)
     assert _interpolate(np.array([1000.0, 2000.0]), rows, 2150.0, phase) is None  # beyond 5%
+
+
+def test_a_dead_sensors_noise_gain_is_undefined_not_an_error():
+    # A dead sensor reads 0: no noise on Y_s, none on I*; their ratio is no number, so the feature
+    # leaves the space instead of stopping the diagnosis.
+    from rotoramb.diagnosis import with_derived
+
+    got = with_derived({"lower.y.Ys_noise_um": 0.0, "lower.y.I_noise_A": 0.0, "upper.y.Ys_noise_um": 0.02, "upper.y.I_noise_A": 0.001})
+    assert math.isnan(got["lower.y.I_Ys_noise_gain"]) and got["upper.y.I_Ys_noise_gain"] == pytest.approx(0.05)
