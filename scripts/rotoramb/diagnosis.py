@@ -4,27 +4,28 @@ The database is a campaign's table (`signatures.parquet`): per case its operatin
 loads), its fault (label, kind, target, severity) and its measurable features
 (`rotoramb.features`). A recording's features are compared with every case's:
 
-- **Feature space.** Amplitudes (1x, 2x, 3x, the strongest sub-synchronous line) as
-  log10(a + a0), a0 the signal's amplitude resolution (`Classifier.resolutions`); the 1x gain
-  I*/Y_s as log10; means linear; the 1x phase of I* against Y_s as an angle; the orbit
-  ellipticity signed by its direction; touchdowns as log10(1 + n). No absolute phase (no
-  keyphasor is assumed).
+- **Feature space** (`feature_space`). Per axis Y_s's mean, its 1x, 2x, 3x and sub-synchronous
+  amplitudes as log10(a + a0) (`Classifier.resolutions`) and its noise; of I* = C(z) Y_s only what
+  the controller C does not fix from Y_s: its mean, and C's response at 1x (gain, phase) and over
+  the noise band (`I_Ys_noise_gain`); per bearing the signed ellipticity and the touchdowns. No
+  absolute phase (no keyphasor is assumed).
 - **Templates.** Per hypothesis (fault label, target) and load level, at each severity level,
   the template at the recording's speed: linear between the two bracketing database speeds (the
-  nearest within `SPEED_TOLERANCE` outside the grid); database amplitudes as they would be
-  measured with the recording's noise (`Classifier.transform`).
-- **Scatter.** sigma_j^2 = floor_j^2 + n_j^2 + s_j^2 + s_hj^2: floor_j the model's tolerance
-  (`FLOORS`, `MEAN_TOLERANCE`); n_j the recording's noise in the feature; s_j the RMS
-  leave-one-out error of predicting each healthy case at an interior speed from its two
-  neighbours (over the load levels); s_hj the same over the hypothesis's own cases (how well its
-  template is known between the grid's speeds: large for a nonlinear fault).
-- **Likelihood.** Gaussian with diagonal covariance in that space over the features that both the
-  recording and the database have: -log L = chi2 / 2 + sum_j log sigma_j (up to a constant),
-  chi2 = sum_j ((x_j - mu_j) / sigma_j)^2. The severity is fitted between neighbouring levels
-  (`_best_on_segments`), not across the kind's no-fault value; the load level is the best one
-  (profile likelihood over the unknown load).
-- **Score.** The posterior over the hypotheses with equal priors, p_h = L_h / sum L; ranked best
-  first.
+  nearest within `SPEED_TOLERANCE` outside the grid), as this recording would measure the
+  noise-free database case (`Classifier.template`).
+- **Scatter.** sigma_j^2 = floor_j^2 + n_j^2 + s_j^2 + s_hj^2: floor_j the model's tolerance of
+  what the database does not model (`FLOORS`, `OFFSET_FLOORS`, `MEAN_TOLERANCE`); n_j the
+  recording's noise in the feature (`Classifier.noise_sigma`); s_j the RMS leave-one-out error of
+  predicting each healthy case at an interior speed from its two neighbours (over the load
+  levels); s_hj the same over the hypothesis's own cases.
+- **Likelihood.** Gaussian with diagonal covariance over the features that both the recording and
+  the database's healthy cases have: -log L = chi2 / 2 + sum_j log sigma_j (up to a constant).
+  The severity is fitted between neighbouring levels (`_best_on_segments`), the healthy template
+  being every kind's no-fault level, not across the kind's no-fault value; the load level is the
+  best one (profile likelihood over the unknown load).
+- **Detect, then isolate** (`_decide`). Healthy unless rejected at DETECTION_ALPHA by the omnibus
+  chi-square or by the likelihood ratio of the best fault; rejected, the fault hypotheses are
+  ranked by their posterior among themselves with equal priors.
 - **Out of distribution.** When the best hypothesis's chi2 exceeds the chi-square quantile
   1 - `OOD_ALPHA` for the number of features (Wilson-Hilferty), no hypothesis fits: the verdict
   says so and names the closest one instead of scoring it.
