@@ -81,55 +81,10 @@ fn section_stiffness() -> (f64, f64) {
     (E * inertia, shear_coefficient * g * area)
 }
 
-/// A beam on two springs (x_A, k_A), (x_B, k_B) under a unit lateral load at `load`: the reactions
-/// and the bending moment and shear force at x (statics of the free body left of x).
+/// A beam on two springs (x_A, k_A), (x_B, k_B): its support forces, internal forces and
+/// flexibilities under a unit load ([`Unit`]), by statics and the unit-load method.
 struct TwoSupportBeam {
     supports: [(f64, f64); 2],
-}
-
-impl TwoSupportBeam {
-    fn reactions(&self, load: f64) -> [f64; 2] {
-        let [(a, _), (b, _)] = self.supports;
-        [(b - load) / (b - a), (load - a) / (b - a)]
-    }
-
-    fn moment(&self, load: f64, x: f64) -> f64 {
-        let r = self.reactions(load);
-        let supports: f64 = self.supports.iter().zip(r).filter(|((xs, _), _)| *xs < x).map(|((xs, _), r)| r * (x - xs)).sum();
-        supports - if load < x { x - load } else { 0.0 }
-    }
-
-    fn shear(&self, load: f64, x: f64) -> f64 {
-        let r = self.reactions(load);
-        let supports: f64 = self.supports.iter().zip(r).filter(|((xs, _), _)| *xs < x).map(|(_, r)| r).sum();
-        supports - if load < x { 1.0 } else { 0.0 }
-    }
-
-    /// The deflection at `probe` per unit load at `load` by the unit-load method (Timoshenko: bending
-    /// and shear, plus the springs), over the beam [x0, x1], and a hinge of compliance c at x_c
-    /// adding c M(x_c) m(x_c).
-    fn flexibility(&self, span: (f64, f64), load: f64, probe: f64, hinge: Option<(f64, f64)>) -> f64 {
-        let (ei, shear_stiffness) = section_stiffness();
-        let mut breaks = vec![span.0, span.1, load, probe, self.supports[0].0, self.supports[1].0];
-        breaks.extend(hinge.map(|h| h.0));
-        breaks.sort_by(f64::total_cmp);
-        let mut integral = 0.0;
-        for pair in breaks.windows(2) {
-            let (x0, x1) = (pair[0], pair[1]);
-            if x1 - x0 < 1e-12 {
-                continue;
-            }
-            // Simpson's rule is exact for the product of two linear moments; the shear is constant.
-            let mid = 0.5 * (x0 + x1);
-            let inside = |x: f64| x0 + 1e-12 * (x1 - x0) + (x - x0) * (1.0 - 2e-12);
-            let mm = |x: f64| self.moment(load, inside(x)) * self.moment(probe, inside(x));
-            integral += (x1 - x0) / 6.0 * (mm(x0) + 4.0 * mm(mid) + mm(x1)) / ei;
-            integral += (x1 - x0) * self.shear(load, mid) * self.shear(probe, mid) / shear_stiffness;
-        }
-        let springs: f64 = self.reactions(load).iter().zip(self.reactions(probe)).zip(self.supports).map(|((p, s), (_, k))| p * s / k).sum();
-        let crack = hinge.map_or(0.0, |(x, c)| c * self.moment(load, x) * self.moment(probe, x));
-        integral + springs + crack
-    }
 }
 
 /// Papadopoulos' compliances [c_55, c_44] of a crack of depth ratio `depth` in the test shaft.
@@ -167,13 +122,13 @@ const TOLERANCE: f64 = 1e-5;
 fn the_cracked_shafts_static_deflection_is_the_hinge_models() {
     let (probe, crack_x, depth, force) = (0.35, 0.47, 0.2, 100.0);
     let beam = TwoSupportBeam { supports: [(0.1, STIFFNESS), (0.7, STIFFNESS)] };
-    let healthy = force * beam.flexibility((0.0, 0.8), probe, probe, None);
+    let healthy = force * beam.influence((0.0, 0.8), Unit::Force(probe), Unit::Force(probe));
     let [c55, c44] = crack_compliance(depth);
     // The moment at the crack per unit load, and the crack frame's compliances with the
     // Mayes-Davies opening f = (1 + cos gamma) / 2: a +y load bends the +y side into tension, so
     // the crack along +y (angle 0) opens fully. The hinge's rotation jump C m in the crack frame
     // gives the deflection (M_c^2 / P) (cos^2 c_xi + sin^2 c_eta, sin cos (c_xi - c_eta)).
-    let m = beam.moment(probe, crack_x);
+    let m = beam.internal(Unit::Force(probe), crack_x).0;
     let toml = cracked_shaft(0.0, STIFFNESS, probe, "\"crack\", \"loads\"");
     for (angle, f) in [(0.0, 1.0), (PI, 0.0), (0.5 * PI, 0.5), (PI / 3.0, 0.75)] {
         let (c_xi, c_eta) = (f * c55, f * c44);
@@ -286,10 +241,10 @@ fn a_connections_runout_loads_the_bearings_at_1x_as_its_springs_closed_form() {
     // carried by each half's bearings as a beam on two supports with an overhang to the face.
     let left = TwoSupportBeam { supports: [(0.1, STIFFNESS), (0.4, STIFFNESS)] };
     let right = TwoSupportBeam { supports: [(0.65, STIFFNESS), (0.95, STIFFNESS)] };
-    let flexibility = left.flexibility((0.0, 0.5), 0.5, 0.5, None) + right.flexibility((0.5, 1.0), 0.5, 0.5, None);
+    let flexibility = left.influence((0.0, 0.5), Unit::Force(0.5), Unit::Force(0.5)) + right.influence((0.5, 1.0), Unit::Force(0.5), Unit::Force(0.5));
     let force = k_t * offset / (1.0 + k_t * flexibility);
-    let [a, b] = left.reactions(0.5).map(|r| (r * force).abs());
-    let d = (right.reactions(0.5)[1] * force).abs();
+    let [a, b] = left.support_forces(Unit::Force(0.5)).map(|r| (r * force).abs());
+    let d = (right.support_forces(Unit::Force(0.5))[1] * force).abs();
     let expected = [a, a, b, d];
     println!("1x bearing forces {got:?}, closed form {expected:?} (joint force {force} N, k_t delta {})", k_t * offset);
     // The quasi-static response differs from the static one by (5 / 2000)^2 = 6e-6; the static
