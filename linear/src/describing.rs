@@ -97,7 +97,7 @@ impl DampingDerivatives {
 impl DampingPerturbation {
     /// The perturbation of the spectrum `spectrum` of the basis loop by its `derivatives`.
     pub fn new(derivatives: &DampingDerivatives, spectrum: &Spectrum) -> DampingPerturbation {
-        let halves = ConjugateHalves::of(&spectrum.values);
+        let halves = ConjugateHalves::of(spectrum);
         let [along_g, along_basis] = in_eigenbasis([&derivatives.along_g, &derivatives.along_basis], spectrum, &halves);
         DampingPerturbation { along_g, along_basis, halves, highest: derivatives.highest }
     }
@@ -241,22 +241,14 @@ struct ConjugateHalves {
 }
 
 impl ConjugateHalves {
-    fn of(values: &[c64]) -> ConjugateHalves {
+    fn of(spectrum: &Spectrum) -> ConjugateHalves {
+        let values = &spectrum.values;
         let upper: Vec<usize> = (0..values.len()).filter(|&j| values[j].im >= 0.0).collect();
         let mut column = vec![None; values.len()];
         for (c, &j) in upper.iter().enumerate() {
             column[j] = Some(c);
         }
-        let conjugate = (0..values.len())
-            .map(|j| {
-                if values[j].im == 0.0 {
-                    j
-                } else {
-                    (0..values.len()).find(|&p| p != j && values[p] == values[j].conj()).expect("the eigenvalues of a real matrix come in conjugate pairs")
-                }
-            })
-            .collect();
-        ConjugateHalves { upper, column, conjugate }
+        ConjugateHalves { upper, column, conjugate: spectrum.conjugate.clone() }
     }
 }
 

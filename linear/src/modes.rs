@@ -118,31 +118,54 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Vec<c64> {
 /// Inverse iterations at most in [`nearest_eigenvalue`].
 const INVERSE_ITERATIONS: usize = 40;
 
-/// The eigenvalue of a real square matrix nearest to `sigma`, by inverse iteration with the fixed
-/// shift sigma on the balanced matrix (the Rayleigh quotient of (B - sigma I)^-1 for the estimate);
-/// None unless it has converged to an eigenpair (residual |B x - lambda x| below 1e-12 |B|_F |x|)
-/// within [`INVERSE_ITERATIONS`] (the second nearest about as near as the nearest, say).
-pub fn nearest_eigenvalue(m: &DMatrix<f64>, sigma: c64) -> Option<c64> {
+/// The LU factors of B - sigma I, for inverse iteration at the shift sigma.
+fn shifted_lu(b: &faer::Mat<f64>, sigma: c64) -> faer::linalg::solvers::PartialPivLu<c64> {
+    let n = b.nrows();
+    faer::Mat::<c64>::from_fn(n, n, |i, j| c64::new(b[(i, j)], 0.0) - if i == j { sigma } else { c64::new(0.0, 0.0) }).partial_piv_lu()
+}
+
+/// One step of inverse iteration: (B - sigma I)^-1 x, of unit length.
+fn inverse_step(lu: &faer::linalg::solvers::PartialPivLu<c64>, x: &faer::Mat<c64>) -> faer::Mat<c64> {
     use faer::linalg::solvers::Solve;
+    let y = lu.solve(x);
+    &y * faer::Scale(c64::new(y.norm_l2().recip(), 0.0))
+}
+
+/// The eigenvalue of a real square matrix nearest to `sigma`, by inverse iteration with the fixed
+/// shift sigma on the balanced matrix (the Rayleigh quotient x^H B x of the unit iterate for the
+/// estimate); None unless it has converged to an eigenpair (residual |B x - lambda x| below
+/// 1e-12 |B|_F) within [`INVERSE_ITERATIONS`] (the second nearest about as near as the nearest,
+/// say).
+pub fn nearest_eigenvalue(m: &DMatrix<f64>, sigma: c64) -> Option<c64> {
     let n = m.nrows();
     let b = Balanced::new(m).matrix;
-    let shifted = faer::Mat::<c64>::from_fn(n, n, |i, j| c64::new(b[(i, j)], 0.0) - if i == j { sigma } else { c64::new(0.0, 0.0) });
-    let lu = shifted.partial_piv_lu();
+    let lu = shifted_lu(&b, sigma);
     let mut x = faer::Mat::<c64>::from_fn(n, 1, |i, _| c64::new(1.0, (i as f64 * 0.618_033_988_749_895).fract()));
     x /= faer::Scale(c64::new(x.norm_l2(), 0.0));
-    let norm = b.norm_l2();
+    let (norm, b) = (b.norm_l2(), b.as_ref().map(|v| c64::new(*v, 0.0)));
     for _ in 0..INVERSE_ITERATIONS {
-        let y = lu.solve(&x);
-        let mu: c64 = (0..n).map(|i| x[(i, 0)].conj() * y[(i, 0)]).sum();
-        let lambda = sigma + c64::new(1.0, 0.0) / mu;
-        x = &y * faer::Scale(c64::new(y.norm_l2().recip(), 0.0));
-        let bx = faer::Mat::<c64>::from_fn(n, 1, |i, _| (0..n).map(|j| x[(j, 0)] * b[(i, j)]).sum::<c64>());
+        x = inverse_step(&lu, &x);
+        let bx = &b * &x;
+        let lambda: c64 = (0..n).map(|i| x[(i, 0)].conj() * bx[(i, 0)]).sum();
         let residual = (0..n).map(|i| (bx[(i, 0)] - x[(i, 0)] * lambda).norm_sqr()).sum::<f64>().sqrt();
         if residual <= 1e-12 * norm {
             return Some(lambda);
         }
     }
     None
+}
+
+/// The index of the conjugate of each eigenvalue of a real matrix (itself for a real one).
+pub fn conjugate_indices(values: &[c64]) -> Vec<usize> {
+    (0..values.len())
+        .map(|j| {
+            if values[j].im == 0.0 {
+                j
+            } else {
+                (0..values.len()).find(|&p| p != j && values[p] == values[j].conj()).expect("the eigenvalues of a real matrix come in conjugate pairs")
+            }
+        })
+        .collect()
 }
 
 /// The largest eigenvalue modulus.
@@ -224,6 +247,8 @@ pub struct Spectrum {
     pub scale: Vec<f64>,
     /// B.
     pub balanced: faer::Mat<f64>,
+    /// The index of each eigenvalue's conjugate ([`conjugate_indices`]).
+    pub conjugate: Vec<usize>,
 }
 
 /// An eigenvector whose residual |B x - lambda x| exceeds this times |B|_F |x| is refined.
@@ -238,7 +263,8 @@ impl Spectrum {
     pub fn of(m: &DMatrix<f64>) -> Spectrum {
         let balanced = Balanced::new(m);
         let (values, vectors) = eigen_real(balanced.matrix.as_ref(), true);
-        let mut spectrum = Spectrum { values, vectors: vectors.expect("asked for"), scale: balanced.scale, balanced: balanced.matrix };
+        let conjugate = conjugate_indices(&values);
+        let mut spectrum = Spectrum { values, vectors: vectors.expect("asked for"), scale: balanced.scale, balanced: balanced.matrix, conjugate };
         spectrum.normalise();
         spectrum.refine_inaccurate_vectors();
         spectrum
@@ -297,25 +323,17 @@ impl Spectrum {
     /// Inverse iteration on every inaccurate eigenvector of the upper half plane, its conjugate
     /// partner set to its conjugate.
     fn refine_inaccurate_vectors(&mut self) {
-        use faer::linalg::solvers::Solve;
         let n = self.vectors.nrows();
         for j in self.residuals().into_iter().filter(|(_, r)| *r > ACCURATE_VECTOR).map(|(j, _)| j) {
-            let lambda = self.values[j];
-            let shifted = faer::Mat::<c64>::from_fn(n, n, |a, b| c64::new(self.balanced[(a, b)], 0.0) - if a == b { lambda } else { c64::new(0.0, 0.0) });
-            let lu = shifted.partial_piv_lu();
-            let mut x = self.vectors.col(j).to_owned();
+            let lu = shifted_lu(&self.balanced, self.values[j]);
+            let mut x = self.vectors.col(j).as_mat().to_owned();
             for _ in 0..2 {
-                x = lu.solve(&x);
-                let length = x.norm_l2();
-                x /= faer::Scale(c64::new(length, 0.0));
+                x = inverse_step(&lu, &x);
             }
-            self.vectors.col_mut(j).copy_from(&x);
-            if lambda.im > 0.0 {
-                if let Some(p) = (0..n).find(|&p| p != j && self.values[p] == lambda.conj()) {
-                    for i in 0..n {
-                        self.vectors[(i, p)] = x[i].conj();
-                    }
-                }
+            let p = self.conjugate[j];
+            for i in 0..n {
+                self.vectors[(i, j)] = x[(i, 0)];
+                self.vectors[(i, p)] = x[(i, 0)].conj();
             }
         }
     }

@@ -49,10 +49,11 @@ pub enum DescribingFunction {
 /// equivalent goes as 1 / frequency, and while a closed-loop mode dominates the motion every modal
 /// coordinate oscillates at that mode's rotating-frame frequency, so the eigenvalue of each
 /// oscillating mode is the one of the loop with every basis mode linearised at that frequency
-/// that continues it (the nearest to its first-order continuation lambda_j + y_j dM x_j, y_j and
-/// x_j its left and right eigenvectors, dM the change of the period map) ([`rotating_frequency`] of the mode with every basis mode at its basis
-/// frequency), found by perturbation ([`DescribingFunction::Perturbed`]). The whirl, the rotor
-/// shares and the returned loop and period map are those of the loop at the basis frequencies.
+/// ([`rotating_frequency`] of the mode in the loop at the basis frequencies) that continues it:
+/// the nearest to its first-order continuation lambda_j + y_j dM x_j (y_j, x_j its left and right
+/// eigenvectors, dM the change of the period map), found by perturbation
+/// ([`DescribingFunction::Perturbed`]). The whirl, the rotor shares and the returned loop and
+/// period map are those of the loop at the basis frequencies.
 pub fn closed_loop_at(model: &MachineModel, rpm: f64) -> (SampledLoop, PeriodMap, Vec<ClosedLoopMode>) {
     closed_loop_with(model, rpm, DescribingFunction::Perturbed)
 }
