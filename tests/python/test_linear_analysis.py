@@ -183,16 +183,15 @@ def test_least_damped_mode_matches_the_kicked_cosimulation(name, rpm, tmp_path):
         assert sigma < 0, f"{name} {rpm} rpm ({a_pr}, {b_dif}): the point must be stable: {least}"
         assert f > 100, f"{name} {rpm} rpm ({a_pr}, {b_dif}): a flexible mode must be the least damped one: {least}"
         whirl = least["whirl"] if rpm else "planar"
-        every = max(1, round(FIT_SPACING[name] / (m.T2 / 2 if any(b.t0 % m.T2 for b in m.radial) else m.T2)))
         if whirl in ("forward", "backward"):
             length = fit_length(least)
             t, y, dt = kicked_response(name, settings, rpm, WHIRLING_STARTS[-1] + length, whirl, f)
-            s, second, start = fit_after_burst(t, y, dt, every, length)
+            s, second, start = fit_after_burst(t, y, dt, max(1, round(FIT_SPACING[name] / dt)), length)
             assert second < 1e-2, f"{name} {rpm} rpm ({a_pr}, {b_dif}): another pole carries {second:.2e} of the mode's energy"
         else:
             start, length = fit_window([r for r in res.modes if r["speed_rpm"] == rpm], least)
             t, y, dt = kicked_response(name, settings, rpm, start + length, whirl, f)
-            s, second = fitted_dominant(t, y, dt, start=start, every=every)
+            s, second = fitted_dominant(t, y, dt, start=start, every=max(1, round(FIT_SPACING[name] / dt)))
         f_fit, sigma_fit = s.imag / (2 * math.pi), s.real
         assert abs(f_fit - f) < 0.01 * f, f"{name} {rpm} rpm ({a_pr}, {b_dif}): {f_fit:.3f} Hz vs linear {f:.3f} Hz"
         assert abs(sigma_fit - sigma) < 0.05 * abs(sigma), \
