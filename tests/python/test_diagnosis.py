@@ -186,3 +186,12 @@ def test_a_dead_sensors_noise_gain_is_undefined_not_an_error():
 
     got = with_derived({"lower.y.Ys_noise_um": 0.0, "lower.y.I_noise_A": 0.0, "upper.y.Ys_noise_um": 0.02, "upper.y.I_noise_A": 0.001})
     assert math.isnan(got["lower.y.I_Ys_noise_gain"]) and got["upper.y.I_Ys_noise_gain"] == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize("alpha, hypotheses, tabulated", [(0.01, 1, 6.634897), (0.01, 10, 10.827566), (0.005, 50, 15.136705)])
+def test_glr_threshold_is_the_one_degree_chi_square_quantile_with_bonferroni(alpha, hypotheses, tabulated):
+    # The chi-square quantiles with one degree of freedom at 1 - alpha / hypotheses = 0.99, 0.999
+    # and 0.9999 (tables of the chi-square distribution, to the 7 digits they print).
+    from rotoramb.diagnosis import glr_threshold
+
+    assert glr_threshold(alpha, hypotheses) == pytest.approx(tabulated, rel=1e-6)
