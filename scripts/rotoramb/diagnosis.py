@@ -61,10 +61,24 @@ RESOLUTION = {"Ys": 1e-4, "I": 1e-4}
 NOISE_RESOLUTION = 1e-6
 """The noise features' resolution relative to the magnet gap S0."""
 AMPLITUDES = ("amp1", "amp2", "amp3", "sub")
-FLOORS = {"mean": 1.0, "amp1": 0.04, "amp2": 0.04, "amp3": 0.04, "sub": 0.15, "noise": 0.0, "gain": 0.001,
-          "phase": 0.05, "noise_gain": 0.0, "ellipticity": 0.05, "touchdowns": 0.1}
-"""The model's tolerance per feature type: means in units of a0, log10 amplitudes and gains in
-decades, phases in degrees, ellipticity, log10(1 + touchdowns)."""
+FLOORS = {"mean": 1.0, "slope": 1.0, "amp1": 0.04, "amp2": 0.04, "amp3": 0.04, "sub": 0.15, "noise": 0.0,
+          "gain": 0.001, "phase": 0.05, "noise_gain": 0.0, "residual": 0.05, "ellipticity": 0.05, "touchdowns": 0.1}
+"""The model's tolerance per feature type: means in units of a0, slopes in units of a0 per window,
+log10 amplitudes, gains and parity residuals in decades, phases in degrees, ellipticity,
+log10(1 + touchdowns)."""
+RESIDUAL_RESOLUTION = 1e-3
+"""The parity residual's resolution (`features.parity_residual` relative to the 1x gain): a
+healthy controller's residual is rounding, 1e-13 with noise and up to 1e-5 for a noise-free
+database case (the least squares then meet nearly collinear columns); a 5 us jitter at
+T2 = 100 us is about 1 on both machines."""
+RAMP_KINDS = ("sensor_drift",)
+"""The fault kinds whose slope is the fault itself (a drift's rate: its severity, exact)."""
+SLOPE_TRANSIENT = 1.0
+"""Of any other fault, the slopes' tolerance is this fraction of their own size (RMS over the
+hypothesis's database cases): after the fault's onset the machine settles towards its new static
+state along its slowest closed-loop poles (the integral action's), and how far it has to go and
+how fast, the machine's scatter changes (development seed 20261221: an axis failure's or a lost
+coil's slopes on variants differed from the database's by their own size, sign included)."""
 OFFSET_FLOORS = {"gain": 0.003, "phase": 0.3}
 """The 1x response's tolerance at a bearing sampled between the communication points (a
 `sampling_offset`): its controller takes the line through the last two inputs, off by
@@ -109,9 +123,10 @@ def feature_space(layout: Layout, columns) -> list[Feature]:
 
     I* is the controller's output, I* = C(z) Y_s for its (linear, sampled) law C: every line of
     I* is C at that line's frequency times the line of Y_s, so the amplitudes of I* repeat those
-    of Y_s. Of I* the space takes only what C does not fix from Y_s: its mean (the integral's
-    static current, the bearing's static force) and the controller's response itself, at 1x
-    (gain, phase) and over the noise band (`I_Ys_noise_gain`)."""
+    of Y_s. Of I* the space takes only what C does not fix from Y_s: its mean and slope (the
+    integral's static current, the bearing's static force), the controller's response itself, at
+    1x (gain, phase) and over the noise band (`I_Ys_noise_gain`), and what no such law explains
+    (`I_Ys_residual`)."""
     have = set(columns)
     out = []
     for b in layout.bearings:
@@ -121,10 +136,13 @@ def feature_space(layout: Layout, columns) -> list[Feature]:
             out += [Feature(f"{p}.Ys_{k}x_amp_um", f"amp{k}", "Ys", b) for k in feats.HARMONICS]
             out.append(Feature(f"{p}.Ys_sub_amp_um", "sub", "Ys", b))
             out.append(Feature(f"{p}.Ys_noise_um", "noise", "Ys", b))
+            out.append(Feature(f"{p}.Ys_slope_um_s", "slope", "Ys", b))
             out.append(Feature(f"{p}.I_mean_A", "mean", "I", b))
+            out.append(Feature(f"{p}.I_slope_A_s", "slope", "I", b))
             out.append(Feature(f"{p}.I_Ys_1x_gain", "gain", None, b))
             out.append(Feature(f"{p}.I_Ys_1x_phase_deg", "phase", None, b))
             out.append(Feature(f"{p}.{NOISE_GAIN}", "noise_gain", None, b))
+            out.append(Feature(f"{p}.I_Ys_residual", "residual", None, b))
         out.append(Feature(f"{b}.orbit_ellipticity", "ellipticity", None, b))
         out.append(Feature(f"{b}.touchdown_count", "touchdowns", None, b))
     return [f for f in out if f.column in have]
@@ -308,6 +326,8 @@ class Classifier:
             axis = f.column[:-len(NOISE_GAIN) - 1]
             i, y = table[f"{axis}.I_noise_A"].to_numpy(float), table[f"{axis}.Ys_noise_um"].to_numpy(float)
             return np.log10(np.hypot(i, floor["I"]) / (np.hypot(y, floor["Ys"]) + self.noise_resolution(f)))
+        if f.kind == "residual":
+            return np.log10(v + RESIDUAL_RESOLUTION)
         return self._common(f, v, _directions(f, table))
 
     def measured(self, f: Feature, measured: dict, a0: dict) -> float:
@@ -320,6 +340,8 @@ class Classifier:
         if f.kind == "noise_gain":
             axis = f.column[:-len(NOISE_GAIN) - 1]
             return float(math.log10(measured[f"{axis}.I_noise_A"] / (measured[f"{axis}.Ys_noise_um"] + self.noise_resolution(f))))
+        if f.kind == "residual":
+            return float(math.log10(v[0] + RESIDUAL_RESOLUTION))
         return float(self._common(f, v, _directions(f, measured))[0])
 
     @staticmethod
@@ -332,12 +354,14 @@ class Classifier:
             return v * direction
         return v
 
-    def noise_sigma(self, f: Feature, measured: dict, a0: dict, local: dict) -> float:
+    def noise_sigma(self, f: Feature, measured: dict, a0: dict, local: dict, duration: float) -> float:
         """The recording's noise in the feature. A line of amplitude a with complex noise of mean
         power eps^2 scatters by eps / sqrt(2) in amplitude (its radial part; Rayleigh's 0.46 eps
         without a line), so a log amplitude by eps / (sqrt(2) (a + a0) ln 10), eps the noise per
         line around it (`local_noise`). A mean (the DC line, real) by eps / 2 with eps the noise
-        per line of the sub-synchronous band, the nearest to DC. The 1x response I*/Y_s by the
+        per line of the sub-synchronous band, the nearest to DC; a slope, the difference of the
+        two half-windows' means over half the window's `duration` T, by 2 eps / T (white noise
+        of variance s^2 over N samples: the difference scatters by 2 s / sqrt(N), which is eps). The 1x response I*/Y_s by the
         relative noise of the Y_s line, eps / |Y_s,1| with eps the noise above 3.5x (the loop's
         noise near 1x is in I* as C makes it of the one in Y_s, so it leaves the ratio), as an
         angle in degrees or in decades. A noise by the estimator's scatter (`NOISE_ESTIMATE`)."""
@@ -347,6 +371,9 @@ class Classifier:
         if f.kind == "mean":
             eps = measured.get(f"{axis}.{f.signal}_sub_noise_{feats.SIGNALS[f.signal][0]}", math.nan)
             return float(eps) / 2 if np.isfinite(eps) else 0.0
+        if f.kind == "slope":
+            eps = measured.get(f"{axis}.{f.signal}_sub_noise_{feats.SIGNALS[f.signal][0]}", math.nan)
+            return 2.0 * float(eps) / duration if np.isfinite(eps) else 0.0
         if f.kind in ("gain", "phase"):
             eps = measured.get(f"{axis}.Ys_noise_um", math.nan)
             y1 = measured.get(f"{axis}.Ys_1x_amp_um", math.nan)
@@ -360,11 +387,14 @@ class Classifier:
             return math.sqrt(2) * NOISE_ESTIMATE
         return 0.0
 
-    def floor(self, f: Feature, a0: dict, value: float) -> float:
+    def floor(self, f: Feature, a0: dict, value: float, duration: float) -> float:
         """The model's tolerance of the feature (`FLOORS`); for a mean, a0 and MEAN_TOLERANCE of the
-        recording's value in quadrature."""
+        recording's value in quadrature; for a slope likewise, with a0 over the window's
+        `duration`."""
         if f.kind == "mean":
             return math.hypot(FLOORS["mean"] * a0[(f.bearing, f.signal)], MEAN_TOLERANCE[f.signal] * value)
+        if f.kind == "slope":
+            return math.hypot(FLOORS["slope"] * a0[(f.bearing, f.signal)] / duration, MEAN_TOLERANCE[f.signal] * value)
         if f.kind in OFFSET_FLOORS and any(b.name == f.bearing and b.t0 for b in self.machine.radial):
             return OFFSET_FLOORS[f.kind]
         return FLOORS[f.kind]
@@ -394,10 +424,12 @@ class Classifier:
         local = self.local_noise(space, measured)
         X = np.column_stack([self.template(f, db.table, a0, floor_noise, local, revolutions) for f in space])
         x = np.array([self.measured(f, measured, a0) for f in space])
-        noise_sigma = np.array([self.noise_sigma(f, measured, a0, local) for f in space])
-        phase = np.array([f.kind == "phase" for f in space])
         speed = float(measured["speed_rpm"])
-        base = np.sqrt(np.array([self.floor(f, a0, measured[f.column]) for f in space]) ** 2
+        duration = revolutions * 60.0 / speed
+        noise_sigma = np.array([self.noise_sigma(f, measured, a0, local, duration) for f in space])
+        phase = np.array([f.kind == "phase" for f in space])
+        slopes = np.array([f.kind == "slope" for f in space])
+        base = np.sqrt(np.array([self.floor(f, a0, measured[f.column], duration) for f in space]) ** 2
                        + self._healthy_scatter(X, phase) ** 2 + noise_sigma ** 2)
         best: dict[tuple, dict] = {}
         mus: dict[tuple, np.ndarray] = {}
@@ -424,7 +456,7 @@ class Classifier:
             healthy_mu = healthy_at.get(tuple(params[k] for k in db.loads))
             if neutral is not None and healthy_mu is not None and neutral not in own:
                 levels = sorted(levels + [(float(neutral), healthy_mu)], key=lambda lv: lv[0])
-            sigma = np.sqrt(base ** 2 + _loo_rms(frames, X, phase) ** 2)
+            sigma = np.sqrt(base ** 2 + _loo_rms(frames, X, phase) ** 2 + self._transient(params["kind"], g, X, slopes) ** 2)
             log_norm = float(np.sum(np.log(sigma / base)))
             h = (params["fault"], params["target"])
             common = min((chi2 for sev, _, chi2 in _best_on_segments(levels, x, base, phase, neutral)
@@ -457,6 +489,18 @@ class Classifier:
         return Diagnosis(ranked, bool(top["chi2"] <= threshold), threshold, n, speed,
                          {f.column: float(v) for f, v in zip(space, x)}, {f.column: float(s) for f, s in zip(space, sigmas_of[(top["fault"], top["target"])])},
                          top, refs, X[grid == near], detection)
+
+    @staticmethod
+    def _transient(kind: str, cases: pd.DataFrame, X: np.ndarray, slopes: np.ndarray) -> np.ndarray:
+        """The slopes' tolerance of a hypothesis (`SLOPE_TRANSIENT`): 0 but for the slope features
+        of a kind not in RAMP_KINDS, there SLOPE_TRANSIENT x the RMS of its cases' slopes."""
+        out = np.zeros(X.shape[1])
+        if kind in RAMP_KINDS or kind == HEALTHY or not slopes.any():
+            return out
+        v = X[cases.index.to_numpy()][:, slopes]
+        n = np.sum(np.isfinite(v), axis=0)
+        out[slopes] = SLOPE_TRANSIENT * np.sqrt(np.where(n > 0, np.nansum(v ** 2, axis=0) / np.maximum(n, 1), 0.0))
+        return out
 
     def _healthy_templates(self, X: np.ndarray, speed: float, phase: np.ndarray) -> dict[tuple, np.ndarray]:
         """The healthy template at the recording's speed per load level (the loads' values in

@@ -17,8 +17,15 @@ Per axis, of Y_s and of I* over the analysis window:
 - `<s>_<k>x_noise`, `<s>_sub_noise`: the same over the lines within half an order of kx, and over
   the sub-synchronous band (`band_noise`): the noise as the closed loop shapes it where the lines
   are measured;
+- `<s>_slope`: the mean's rate of change, (mean of the last n/2 revolutions - mean of the first
+  n/2) over the time between their centres (`mean_slope`): a drifting signal, which a constant
+  offset is not;
 - `I_Ys_1x_phase_deg`, `I_Ys_1x_gain`: phase and magnitude of I*_1 / Y_s,1 (A/m), the bearing's
-  dynamic response at 1x, which no choice of the time origin changes.
+  dynamic response at 1x, which no choice of the time origin changes;
+- `I_Ys_residual`: the controller's parity residual (`parity_residual`), the part of I* that no
+  linear time-invariant law of the recorded Y_s explains, per RMS step of Y_s and relative to
+  |I*_1 / Y_s,1| (nan without a 1x line): 0 up to rounding for a healthy digital controller, the
+  sampling faults' signature (a jittered or lost sample is an input error the law passes on).
 Per bearing: the 1x orbit of (Y_s,y, Y_s,z): forward and backward circle radii
 R_f = |Y + iZ| / 2, R_b = |Y - iZ| / 2 (y -> z the spin sense), semi-axes R_f + R_b and |R_f - R_b|,
 `orbit_ellipticity` minor / major, `orbit_direction` +1 forward, -1 backward; `touchdown_count`: the
@@ -63,6 +70,17 @@ class Window:
     revolutions: int
     omega: float
     exact: bool
+
+
+def unclamped(icc_plus: np.ndarray, icc_minus: np.ndarray) -> np.ndarray:
+    """The samples where neither command I0 -+ I* is clamped to [0, Imax]: neither is 0, and their
+    sum is 2 I0 (up to rounding), the sum's most common value. A command at Imax below 2 I0
+    changes the sum; at or above 2 I0 the other command is at 0 by then."""
+    plus, minus = np.asarray(icc_plus, float), np.asarray(icc_minus, float)
+    total = plus + minus
+    values, counts = np.unique(np.round(total, 9), return_counts=True)
+    mode = values[np.argmax(counts)]
+    return (plus != 0.0) & (minus != 0.0) & (np.abs(total - mode) <= 1e-9 * max(1.0, abs(mode)))
 
 
 def control_current(icc_plus: np.ndarray, icc_minus: np.ndarray) -> np.ndarray:
@@ -150,6 +168,66 @@ def subsync_rms(x: np.ndarray, h: float, f_rot: float, below: float = SUBSYNC_BE
     return float(math.sqrt(np.sum(2.0 * np.abs(X[sel]) ** 2) / len(x) ** 2))
 
 
+def mean_slope(x: np.ndarray, h: float, half: int) -> float:
+    """(mean of the last `half` samples - mean of the first `half`) / ((len(x) - half) h): the slope of
+    a ramp exactly; whole revolutions in each half take out every harmonic."""
+    return float((np.mean(x[-half:]) - np.mean(x[:half])) / ((len(x) - half) * h))
+
+
+PARITY_INPUT_PERIODS = 6
+"""The parity model's lags of Y_s (0 to 6 hold periods): the computation delay, the derivative's
+difference, a sampling offset's interpolation between communication points, and margin."""
+
+
+def hold_period(i: np.ndarray) -> int:
+    """The number of samples an output holds (a controller updating every m-th recorded sample):
+    the most common distance between changes of `i`; 1 when it changes at every sample or never."""
+    changes = np.flatnonzero(i[1:] != i[:-1])
+    if changes.size < 2:
+        return 1
+    return int(np.bincount(np.diff(changes)).argmax())
+
+
+def parity_residual(y: np.ndarray, i: np.ndarray, valid: np.ndarray | None = None) -> float:
+    """The controller's parity residual: RMS of the least-squares equation error of
+    I*_k - I*_k-1 = sum_{j=0..nb} b_j Y_k-j + c, one model per phase k mod m of an output held m
+    samples (`hold_period`; nb = `PARITY_INPUT_PERIODS` m), over the RMS step of Y,
+    sqrt(mean (Y_k - Y_k-1)^2) (A/m; nan for a silent Y, or with fewer valid rows than twice the
+    coefficients). Only the rows k whose I*_k and I*_k-1 are both `valid` (the commands
+    unclamped, `unclamped`: a clamped command is not the law's output, and its anti-windup
+    skips the sum) enter the fit.
+
+    The paper's PID is such a law of the samples it reads (an integral sum and a finite
+    difference; also with a sampling offset's interpolation between communication points): it
+    fits exactly, residual 0 up to rounding, whatever its gains. An input error e_k = d_k (Y_k -
+    Y_k-1) with d_k white and independent of Y (a sample taken at a jittered instant delta_k,
+    d_k = delta_k / h, read on the line through the last two inputs; a lost sample, which reads
+    the previous one again: d_k = -1 with probability p) leaves the residual B(z) e, of mean
+    square sigma_d^2 |b|^2 mean(dY^2) (the lags of Y, independent of d, take none of it): the
+    ratio is sigma_d |b|, whether dY is the sensor noise or a smooth motion."""
+    y, i = np.asarray(y, float), np.asarray(i, float)
+    m = hold_period(i)
+    nb = PARITY_INPUT_PERIODS * m
+    n = len(y)
+    dy = math.sqrt(float(np.mean(np.diff(y) ** 2))) if n > 1 else 0.0
+    if dy == 0.0:
+        return math.nan
+    ok = np.ones(n, bool) if valid is None else np.asarray(valid, bool)
+    rows = np.arange(nb + 1, n)
+    rows = rows[ok[rows] & ok[rows - 1]]
+    if rows.size < 2 * (nb + 2) * m:
+        return math.nan
+    sq, count = 0.0, 0
+    for phase in range(m):
+        k = rows[rows % m == phase]
+        A = np.column_stack([y[k - j] for j in range(nb + 1)] + [np.ones(k.size)])
+        di = i[k] - i[k - 1]
+        coef, *_ = np.linalg.lstsq(A, di, rcond=None)
+        sq += float(np.sum((di - A @ coef) ** 2))
+        count += k.size
+    return math.sqrt(sq / count) / dy
+
+
 def orbit_shape(Y: complex, Z: complex) -> dict:
     """The ellipse of (y, z) = Re((Y, Z) e^{i phi}) as a forward and a backward circle."""
     rf, rb = abs(Y + 1j * Z) / 2, abs(Y - 1j * Z) / 2
@@ -193,6 +271,7 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
     phi = phi_all[sel]
     h = float(np.mean(np.diff(time[sel])))
     f_rot = w.omega / (2 * math.pi)
+    half = int(round((w.revolutions // 2) * (w.end - w.start) / w.revolutions))
     out: dict = {}
     for b, retainer in bearings.items():
         ones = {}
@@ -216,11 +295,15 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
                 for k in HARMONICS:
                     out[f"{p}_{k}x_noise_{unit}"] = band_noise(x, h, f_rot, k - 0.5, k + 0.5) * scale
                 out[f"{p}_sub_noise_{unit}"] = band_noise(x, h, f_rot, 0.0, SUBSYNC_BELOW) * scale
+                out[f"{p}_slope_{unit}_s"] = mean_slope(x, h, half) * scale if half > 0 else math.nan
             if ("Ys", 1) in comp and ("I", 1) in comp:
                 Y1, I1 = comp[("Ys", 1)], comp[("I", 1)]
                 ratio = I1 / Y1 if abs(Y1) > 0 else complex(math.nan, math.nan)
                 out[f"{b}.{ax}.I_Ys_1x_gain"] = abs(ratio)
                 out[f"{b}.{ax}.I_Ys_1x_phase_deg"] = math.degrees(np.angle(ratio))
+                valid = unclamped(channels[f"{b}.{ax}.Icc_plus"][sel], channels[f"{b}.{ax}.Icc_minus"][sel])
+                out[f"{b}.{ax}.I_Ys_residual"] = (parity_residual(sig["Ys"][sel], sig["I"][sel], valid) / abs(ratio)
+                                                  if abs(ratio) > 0 else math.nan)
             if ("Ys", 1) in comp:
                 ones[ax] = comp[("Ys", 1)]
         if len(ones) == 2:

@@ -348,8 +348,9 @@ def confusion_png(path: Path, true: list[str], called: list[str], m: np.ndarray,
 
 def validate_blind(db_specs: list[Path], n_per_spec: list[int], seed: int, out: Path, workers: int,
                    progress: bool = True) -> dict:
-    """Runs each database campaign (resumable, in `out`/db/<name>), the blind test set of each, the
-    diagnoses; writes results.csv, validation.json, confusion.png and confusion.md into `out`."""
+    """Runs each database campaign (resumable, in `out`/db/<name>; its table, not its HTML report,
+    which `scripts/campaign` draws), the blind test set of each, the diagnoses; writes
+    results.csv, validation.json, confusion.png and confusion.md into `out`."""
     import pandas as pd
 
     from .campaign import Options, run_campaign
@@ -363,7 +364,7 @@ def validate_blind(db_specs: list[Path], n_per_spec: list[int], seed: int, out: 
         spec = load_spec(spec_path)
         db_out = out / "db" / spec.name
         t0 = time.perf_counter()
-        outcome = run_campaign(spec_path, db_out, Options(workers=workers, progress=progress, report=True))
+        outcome = run_campaign(spec_path, db_out, Options(workers=workers, progress=progress, report=False))
         info = json.loads((db_out / "campaign.json").read_text())
         ran, compute_s = (outcome.ran, outcome.compute_s) if outcome.ran else _journal_rate(db_out / "journal.jsonl")
         summary["databases"][spec.name] = {

@@ -2,7 +2,7 @@
 
 - the database: examples/campaigns/diagnosis-small.toml (the test stand at 3000, 3300, 3600 rpm;
   healthy, imbalance, sensor bias on two axes, a gain change, and of the newer kinds a rub, sensor
-  noise, a lost coil and lost samples), 60 cases on a LocalCluster of 2;
+  noise, a lost coil, lost samples, jitter and a sensor drift), 72 cases on a LocalCluster of 2;
 - the test set: 30 cases the database never saw, each on its own machine variant (a new imbalance
   distribution, support stiffness c_n +-10%, magnet L0 +-5%, sensor T1 +-20%), at a speed off the
   grid by up to 2%, severities between the database's levels, 0.5 um RMS sensor noise through the
@@ -54,7 +54,7 @@ def validation(tmp_path_factory):
 def test_blind_reduced_validation_meets_the_targets(validation):
     out, s = validation
     db = s["databases"]["diagnosis-small"]
-    assert (db["cases"], db["ok"]) == (60, 60)
+    assert (db["cases"], db["ok"]) == (72, 72)
     r = s["result"]
     assert r["cases"] == CASES and r["healthy_cases"] >= 3 and r["fault_cases"] >= 15
     rows = pd.read_csv(out / "results.csv")

@@ -11,6 +11,11 @@ against synthetic signals whose amplitudes, phases and frequencies are known exa
 - touchdowns counted from a counter and from a contact flag with a known number of rising edges;
 - white noise of RMS s gives a line noise of 2 s / sqrt(N), above 3.5x and, beside strong
   harmonics, around 2x and in the sub-synchronous band;
+- a ramp beside whole-revolution harmonics: the mean's slope is the ramp's;
+- the controller's parity residual: 0 up to rounding for the paper's PID of any gains, also
+  updating every second recorded sample; for a jittered or lost sample, |b| sigma_d with b the
+  PID's coefficients and sigma_d the input error per step; and the same for the controller FMU
+  itself under its `fault.jitter`;
 - bad recordings: each refused with an error naming the column.
 """
 
@@ -187,3 +192,143 @@ def test_a_recording_without_time_is_refused(tmp_path):
     pd.DataFrame({"t": rec.time, **rec.channels}).to_csv(tmp_path / "r.csv", index=False)
     with pytest.raises(RecordingError, match="no `time` column"):
         read_recording(tmp_path / "r.csv")
+
+
+def test_mean_slope_of_a_ramp_beside_harmonics():
+    t, w = timebase()
+    x = 2e-6 + 7e-6 * (t - t[0]) + line(t, 5e-6, 1, 30, t[0]) + line(t, 1e-6, 2, -45, t[0])
+    half = (N_REV // 2) * 200
+    assert F.mean_slope(x, H, half) == pytest.approx(7e-6, rel=1e-9)
+    out, _ = F.extract(t, {"lower.y.Ys": x, "spin.speed": w}, {"lower": None})
+    assert out["lower.y.Ys_slope_um_s"] == pytest.approx(7.0, rel=1e-9)
+
+
+def pid(samples, a_pr, b_dif, c_int, t2):
+    """The paper's PID (fmu-amb/src/controller/pid.rs) on the samples S: I*_k from S_k-1 and
+    S_k-2 (S_-1 = S_0: no derivative kick), the sum of S_0..S_k-1."""
+    s1 = np.concatenate(([0.0], samples[:-1]))
+    s2 = np.concatenate(([0.0, samples[0]], samples[:-2]))
+    return a_pr * s1 + b_dif * (s1 - s2) / t2 + c_int * t2 * np.cumsum(s1)
+
+
+def pid_b(a_pr, b_dif, c_int, t2):
+    """The input's coefficients in I*_k - I*_k-1 = b1 S_k-1 + b2 S_k-2 + b3 S_k-3."""
+    return np.array([a_pr + b_dif / t2 + c_int * t2, -(a_pr + 2 * b_dif / t2), b_dif / t2])
+
+
+def parity_expected(b, sigma_d):
+    """The residual of a white input error of RMS sigma_d per RMS step: |b| sigma_d."""
+    return float(np.linalg.norm(b)) * sigma_d
+
+
+GAINS = [(4000.0, 6.0, 2e5), (2.5e4, 40.0, 0.0), (800.0, 1.5, 5e4)]
+
+
+@pytest.mark.parametrize("gains", GAINS)
+def test_parity_residual_of_the_pid_is_rounding_whatever_its_gains(gains):
+    rng = np.random.default_rng(3)
+    y = rng.normal(0.0, 1e-6, 20000)
+    i = 0.1 + pid(y, *gains, H)
+    scale = float(np.linalg.norm(pid_b(*gains, H)))
+    assert F.parity_residual(y, i) < 1e-9 * scale
+    # A controller at T2 = 2 h: it samples every second recorded step, half a period late, on the
+    # line through the last two inputs, and holds its output for two steps.
+    k = np.arange(1, len(y), 2)
+    samples = y[k] + 0.5 * (y[k] - y[k - 1])
+    held = np.repeat(pid(samples, *gains, 2 * H), 2)[:len(y) - 1]
+    assert F.hold_period(held) == 2
+    assert F.parity_residual(y[1:], held) < 1e-9 * scale
+
+
+def test_parity_residual_leaves_out_the_clamped_commands():
+    # The commands I0 -+ I* clamped to [0, Imax] for a fifth of the samples: there the recorded
+    # I* is not the law's; over the rest the law fits to rounding.
+    gains = GAINS[0]
+    rng = np.random.default_rng(4)
+    y = rng.normal(0.0, 1e-6, 20000)
+    i = pid(y, *gains, H)
+    i0 = float(np.quantile(np.abs(i), 0.8))
+    plus, minus = np.clip(i0 - i, 0.0, 2 * i0), np.clip(i0 + i, 0.0, 2 * i0)
+    valid = F.unclamped(plus, minus)
+    assert 0.15 < 1 - valid.mean() < 0.25
+    recorded = F.control_current(plus, minus)
+    scale = float(np.linalg.norm(pid_b(*gains, H)))
+    assert F.parity_residual(y, recorded) > 1e-3 * scale
+    assert F.parity_residual(y, recorded, valid) < 1e-9 * scale
+
+
+@pytest.mark.parametrize("gains", GAINS)
+def test_parity_residual_of_jitter_and_lost_samples(gains):
+    rng = np.random.default_rng(5)
+    n = 40000
+    y = rng.normal(0.0, 1e-6, n)
+    dy = np.diff(y, prepend=y[0])
+    b = pid_b(*gains, H)
+    # Jitter: the sample at t_k + delta_k on the line through the last two inputs. Sampled
+    # errors e = d dY with d ~ N(0, sigma_d): the residual's RMS over N = 40,000 scatters by
+    # about sqrt(8 / N) / 2 = 0.7% (e's kurtosis is 9); 3% is four of that.
+    for sigma_d in (0.01, 0.05, 0.2):
+        d = sigma_d * rng.standard_normal(n)
+        j = F.parity_residual(y, pid(y + d * dy, *gains, H))
+        assert j == pytest.approx(parity_expected(b, sigma_d), rel=0.03)
+    # Lost samples with probability p, each reading the previous sample again: e_k = -dY_k with
+    # probability p, an error of RMS sqrt(p) per RMS step, except after a lost sample (p^2 of
+    # them, repeating further back, and e no longer white): 10% covers p = 0.05.
+    p = 0.05
+    lost = rng.uniform(size=n) < p
+    s = y.copy()
+    for k in np.flatnonzero(lost):
+        if k:
+            s[k] = s[k - 1]
+    j = F.parity_residual(y, pid(s, *gains, H))
+    assert j == pytest.approx(parity_expected(b, math.sqrt(p)), rel=0.1)
+
+
+def test_parity_residual_of_the_controller_fmu_under_jitter(tmp_path):
+    """The test stand's controller FMU alone, white sensor signals at every T2, a jitter of 5 us
+    RMS on lower.y from t = 0: its commands' residual per RMS step is |b| sigma_d with b its
+    PID's coefficients and sigma_d = 5 us / T2 (N = 20,000: 1% scatter; 3%); lower.z, without
+    jitter, rounding."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    from conftest import EXAMPLES, exported
+    from machine_file import MachineFile
+
+    mf = MachineFile(EXAMPLES["test-stand"])
+    path = exported("test-stand").amb
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), unzipdir=str(tmp_path)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="amb")
+    jitter, n = 5e-6, 20000
+    axes = [c.name for c in mf.radial]
+    rng = np.random.default_rng(9)
+    y = rng.normal(0.0, 1e-6, (n, len(axes)))
+    out = np.zeros((n, len(axes), 2))
+    slave.instantiate()
+    try:
+        slave.setReal([vr["lower.y.fault.jitter"], vr["lower.y.fault.t_jitter"]], [jitter, 0.0])
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        ins = [vr[f"{a}.Ys"] for a in axes]
+        outs = [vr[f"{a}.{c}"] for a in axes for c in ("Icc_plus", "Icc_minus")]
+        for k in range(n):
+            slave.setReal(ins, list(y[k]))
+            slave.doStep(currentCommunicationPoint=k * mf.T2, communicationStepSize=mf.T2)
+            out[k] = np.reshape(slave.getReal(outs), (len(axes), 2))
+    finally:
+        slave.terminate()
+        slave.freeInstance()
+    ch = {c.name: c for c in mf.radial}
+    for a, jittered in (("lower.y", True), ("lower.z", False)):
+        k = axes.index(a)
+        i = F.control_current(out[:, k, 0], out[:, k, 1])
+        c = ch[a]
+        b = pid_b(c.A_pr, c.B_dif, c.C_int, mf.T2)
+        j = F.parity_residual(y[:, k], i)
+        if jittered:
+            assert j == pytest.approx(parity_expected(b, jitter / mf.T2), rel=0.03)
+        else:
+            assert j < 1e-9 * float(np.linalg.norm(b))
