@@ -148,6 +148,8 @@ def feature_space(layout: Layout, columns) -> list[Feature]:
     return [f for f in out if f.column in have]
 
 
+LOGGED = (*AMPLITUDES, "noise", "gain", "noise_gain", "residual", "touchdowns")
+"""The feature kinds held as log10 of a value (`Classifier.template`)."""
 NOISE_GAIN = "I_Ys_noise_gain"
 """The derived feature I*'s noise per line over Y_s's (A/um): the controller's gain over the
 noise band."""
@@ -429,6 +431,7 @@ class Classifier:
         noise_sigma = np.array([self.noise_sigma(f, measured, a0, local, duration) for f in space])
         phase = np.array([f.kind == "phase" for f in space])
         slopes = np.array([f.kind == "slope" for f in space])
+        logged = np.array([f.kind in LOGGED for f in space])
         base = np.sqrt(np.array([self.floor(f, a0, measured[f.column], duration) for f in space]) ** 2
                        + self._healthy_scatter(X, phase) ** 2 + noise_sigma ** 2)
         best: dict[tuple, dict] = {}
@@ -459,10 +462,10 @@ class Classifier:
             sigma = np.sqrt(base ** 2 + _loo_rms(frames, X, phase) ** 2 + self._transient(params["kind"], g, X, slopes) ** 2)
             log_norm = float(np.sum(np.log(sigma / base)))
             h = (params["fault"], params["target"])
-            common = min((chi2 for sev, _, chi2 in _best_on_segments(levels, x, base, phase, neutral)
+            common = min((chi2 for sev, _, chi2 in _best_on_segments(levels, x, base, phase, neutral, logged=logged)
                           if neutral is None or sev != neutral), default=math.inf)
             chi2_common[h] = min(chi2_common.get(h, math.inf), common)
-            for sev, mu, chi2 in _best_on_segments(levels, x, sigma, phase, neutral):
+            for sev, mu, chi2 in _best_on_segments(levels, x, sigma, phase, neutral, logged=logged):
                 if neutral is not None and sev == neutral:
                     continue  # the no-fault end of a segment is the healthy hypothesis
                 nll = 0.5 * chi2 + log_norm
@@ -598,15 +601,21 @@ def _directions(f: Feature, source) -> np.ndarray | None:
     return np.array([float(source[col])]) if col in source else None
 
 
+NEUTRAL_STEPS = 8
+"""The points of a segment from the no-fault value at which chi2 is evaluated (`_from_neutral`)."""
+
+
 def _best_on_segments(levels: list[tuple[float, np.ndarray]], x: np.ndarray, sigma: np.ndarray, phase: np.ndarray,
-                      neutral: float | None = None, reach: float = NEUTRAL_REACH):
+                      neutral: float | None = None, reach: float = NEUTRAL_REACH, logged: np.ndarray | None = None):
     """(severity, template, chi2) at every level and, between each two neighbouring levels that
     do not straddle the kind's `neutral` severity (no fault: a gain factor of 1; the healthy
     template is the level at it, so a segment may end there), at the minimum of chi2 along the
     straight line between their templates (a quadratic in the line's parameter t in [0, 1],
-    minimised in closed form; beyond an outermost level, t up to EXTRAPOLATION further; on a
-    segment from the no-fault value, only the fraction `reach` of it next to the level); the
-    severity geometric in t between the two levels when both are positive, else linear."""
+    minimised in closed form; beyond an outermost level, t up to EXTRAPOLATION further); the
+    severity geometric in t between the two levels when both are positive, else linear. On a
+    segment from the no-fault value, only the fraction `reach` of it next to the level, and,
+    with `logged` (the features held as log10 of a value), along `_from_neutral`'s path (the
+    straight line beyond the level)."""
     def chi2_of(mu):
         return float(np.sum((_residual(x, mu, phase) / sigma) ** 2))
 
@@ -624,16 +633,42 @@ def _best_on_segments(levels: list[tuple[float, np.ndarray]], x: np.ndarray, sig
             continue
         lo = -EXTRAPOLATION if _outermost(levels, i, neutral) else 0.0
         hi = 1.0 + EXTRAPOLATION if _outermost(levels, i + 1, neutral) else 1.0
+        blended = logged is not None and neutral is not None and neutral in (s, s2)
+        if blended:
+            yield _from_neutral((s, mu), (s2, mu2), neutral, reach, logged, phase, chi2_of)
         if neutral is not None and s == neutral:
-            lo = 1.0 - reach
+            lo = 1.0 if blended else 1.0 - reach  # blended: only the extrapolation beyond the level is left
         if neutral is not None and s2 == neutral:
-            hi = reach
+            hi = 0.0 if blended else reach
         t = min(hi, max(lo, float(np.sum(r0 * d / sigma ** 2)) / dd))
         if t not in (0.0, 1.0):
             m = mu + t * d
             m[phase] = _wrap(m[phase])
             sev = s * (s2 / s) ** t if s > 0 and s2 > 0 else s + t * (s2 - s)
             yield sev, m, chi2_of(m)
+
+
+def _from_neutral(a: tuple[float, np.ndarray], b: tuple[float, np.ndarray], neutral: float, reach: float,
+                  logged: np.ndarray, phase: np.ndarray, chi2_of) -> tuple[float, np.ndarray, float]:
+    """The best (severity, template, chi2) of the segment between the healthy template (at the
+    no-fault severity) and a level's, within the fraction `reach` next to the level, at
+    NEUTRAL_STEPS points. A small fault adds its effect to the healthy machine's: the path blends
+    the features' values, not their logarithms (for a log10 feature,
+    log10((1 - w) 10^h + w 10^f), w the fault's share), so that a residual or a line that grows
+    from nothing does not pass through every order of magnitude between the healthy floor and
+    the level within the first percent of the severity."""
+    (s_h, mu_h), (s_f, mu_f) = (a, b) if a[0] == neutral else (b, a)
+    best = None
+    for w in np.linspace(1.0 - reach, 1.0, NEUTRAL_STEPS, endpoint=False):
+        m = mu_h + w * _residual(mu_f, mu_h, phase)
+        both = logged & np.isfinite(mu_h) & np.isfinite(mu_f)
+        m[both] = np.log10((1.0 - w) * 10.0 ** mu_h[both] + w * 10.0 ** mu_f[both])
+        m[phase] = _wrap(m[phase])
+        sev = s_h * (s_f / s_h) ** w if s_h > 0 and s_f > 0 else s_h + w * (s_f - s_h)
+        c = chi2_of(m)
+        if best is None or c < best[2]:
+            best = (sev, m, c)
+    return best
 
 
 def _outermost(levels: list, i: int, neutral: float | None) -> bool:

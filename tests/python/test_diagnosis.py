@@ -179,6 +179,28 @@ def test_severity_between_levels_and_speed_interpolation_are_exact_for_linear_te
     assert _interpolate(np.array([1000.0, 2000.0]), rows, 2150.0, phase) is None  # beyond 5%
 
 
+def test_a_small_fault_adds_its_effect_to_the_healthy_machines():
+    # From the no-fault value the path blends the values of the log10 features, not the
+    # logarithms: a residual at the healthy floor (log10 = -3) and a level's of 10 (log10 = 1),
+    # a mean 0 and 4 (linear). At the fault's share w = 0.875 of the way to the level 0.4 (the
+    # severity 0.35) the template holds log10(0.125e-3 + 0.875 x 10) and 3.5: a recording there
+    # fits exactly; the straight line in log10 would put a residual of 10 at w = 1 only and
+    # 0.0056 at w = 0.375.
+    from rotoramb.diagnosis import NEUTRAL_REACH, _best_on_segments
+
+    phase, logged = np.array([False, False]), np.array([True, False])
+    levels = [(0.0, np.array([-3.0, 0.0])), (0.4, np.array([1.0, 4.0]))]
+    w = 0.875
+    x = np.array([math.log10((1 - w) * 1e-3 + w * 10.0), w * 4.0])
+    got = list(_best_on_segments(levels, x, np.ones(2), phase, neutral=0.0, logged=logged))
+    sev, mu, chi2 = min(got, key=lambda g: g[2])
+    assert sev == pytest.approx(0.35, rel=1e-12) and chi2 == pytest.approx(0.0, abs=1e-24)
+    # Within the reach only: a smaller fault (w = 0.3) is fitted at 1 - NEUTRAL_REACH of the way.
+    small = np.array([math.log10(0.7e-3 + 0.3 * 10.0), 0.3 * 4.0])
+    faulty = [g for g in _best_on_segments(levels, small, np.ones(2), phase, neutral=0.0, logged=logged) if g[0] != 0.0]
+    assert min(g[0] for g in faulty) == pytest.approx((1 - NEUTRAL_REACH) * 0.4, rel=1e-12)
+
+
 def test_a_dead_sensors_noise_gain_is_undefined_not_an_error():
     # A dead sensor reads 0: no noise on Y_s, none on I*; their ratio is no number, so the feature
     # leaves the space instead of stopping the diagnosis.
