@@ -32,7 +32,8 @@ R_f = |Y + iZ| / 2, R_b = |Y - iZ| / 2 (y -> z the spin sense), semi-axes R_f + 
 contacts of the retainer nearest to the bearing during the window (the increase of its
 `<r>.touchdowns` counter, or the rising edges of `<r>.contact`).
 
-Units in the names: `_um` displacements in micrometres, `_A` currents in amperes.
+Units in the names: `_um` displacements in micrometres, `_A` currents in amperes, `_um_s` and `_A_s`
+their rates per second.
 
 The window: the largest whole number of revolutions at the end of the recording
 (`whole_revolutions`); when the revolutions are a whole number of samples, the 1x, 2x and 3x lines
