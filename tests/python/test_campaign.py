@@ -95,11 +95,11 @@ def test_branched_campaign_on_two_workers_equals_cases_run_one_by_one(campaign):
     journal = Journal(outcome.out / "journal.jsonl").load()
     cols = signature_columns(table)
     # Two radial AMBs x signatures.analyse's 28 columns (less `amb`), and the measurable features
-    # (rotoramb.features) of the case's recording: 30 per axis (Y_s and I*: mean, 1x-3x amplitude
-    # and phase, sub-synchronous line and order, line noise, the noise around 1x-3x and in the
-    # sub-synchronous band; I*/Y_s gain and phase) on four axes, 5 per bearing (orbit semi-axes,
-    # ellipticity, direction, touchdown count) on two.
-    assert len(cols) == 2 * 28 + 4 * 30 + 2 * 5
+    # (rotoramb.features) of the case's recording: 33 per axis (Y_s and I*: mean and its slope,
+    # 1x-3x amplitude and phase, sub-synchronous line and order, line noise, the noise around 1x-3x
+    # and in the sub-synchronous band; I*/Y_s gain and phase, the parity residual) on four axes, 5
+    # per bearing (orbit semi-axes, ellipticity, direction, touchdown count) on two.
+    assert len(cols) == 2 * 28 + 4 * 33 + 2 * 5
     for case in plan.cases:
         row = table.loc[table["case_id"] == case.id].iloc[0]
         if row["status"] != "ok":
