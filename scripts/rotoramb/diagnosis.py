@@ -363,19 +363,18 @@ class Classifier:
         line around it (`local_noise`). A mean (the DC line, real) by eps / 2 with eps the noise
         per line of the sub-synchronous band, the nearest to DC; a slope, the difference of the
         two half-windows' means over half the window's `duration` T, by 2 eps / T (white noise
-        of variance s^2 over N samples: the difference scatters by 2 s / sqrt(N), which is eps). The 1x response I*/Y_s by the
-        relative noise of the Y_s line, eps / |Y_s,1| with eps the noise above 3.5x (the loop's
+        of variance s^2 over N samples: the difference scatters by 2 s / sqrt(N), which is
+        eps). The 1x response I*/Y_s by the relative noise of the Y_s line, eps / |Y_s,1| with eps the noise above 3.5x (the loop's
         noise near 1x is in I* as C makes it of the one in Y_s, so it leaves the ratio), as an
         angle in degrees or in decades. A noise by the estimator's scatter (`NOISE_ESTIMATE`)."""
         axis = f.column.rsplit(".", 1)[0]
         if f.kind in AMPLITUDES:
             return float(local[f.column] / (math.sqrt(2) * (measured[f.column] + a0[(f.bearing, f.signal)]) * math.log(10)))
-        if f.kind == "mean":
-            eps = measured.get(f"{axis}.{f.signal}_sub_noise_{feats.SIGNALS[f.signal][0]}", math.nan)
-            return float(eps) / 2 if np.isfinite(eps) else 0.0
-        if f.kind == "slope":
-            eps = measured.get(f"{axis}.{f.signal}_sub_noise_{feats.SIGNALS[f.signal][0]}", math.nan)
-            return 2.0 * float(eps) / duration if np.isfinite(eps) else 0.0
+        if f.kind in ("mean", "slope"):
+            eps = float(measured.get(f"{axis}.{f.signal}_sub_noise_{feats.SIGNALS[f.signal][0]}", math.nan))
+            if not np.isfinite(eps):
+                return 0.0
+            return eps / 2 if f.kind == "mean" else 2.0 * eps / duration
         if f.kind in ("gain", "phase"):
             eps = measured.get(f"{axis}.Ys_noise_um", math.nan)
             y1 = measured.get(f"{axis}.Ys_1x_amp_um", math.nan)
@@ -393,10 +392,9 @@ class Classifier:
         """The model's tolerance of the feature (`FLOORS`); for a mean, a0 and MEAN_TOLERANCE of the
         recording's value in quadrature; for a slope likewise, with a0 over the window's
         `duration`."""
-        if f.kind == "mean":
-            return math.hypot(FLOORS["mean"] * a0[(f.bearing, f.signal)], MEAN_TOLERANCE[f.signal] * value)
-        if f.kind == "slope":
-            return math.hypot(FLOORS["slope"] * a0[(f.bearing, f.signal)] / duration, MEAN_TOLERANCE[f.signal] * value)
+        if f.kind in ("mean", "slope"):
+            per = 1.0 if f.kind == "mean" else duration
+            return math.hypot(FLOORS[f.kind] * a0[(f.bearing, f.signal)] / per, MEAN_TOLERANCE[f.signal] * value)
         if f.kind in OFFSET_FLOORS and any(b.name == f.bearing and b.t0 for b in self.machine.radial):
             return OFFSET_FLOORS[f.kind]
         return FLOORS[f.kind]
@@ -500,9 +498,7 @@ class Classifier:
         out = np.zeros(X.shape[1])
         if kind in RAMP_KINDS or kind == HEALTHY or not slopes.any():
             return out
-        v = X[cases.index.to_numpy()][:, slopes]
-        n = np.sum(np.isfinite(v), axis=0)
-        out[slopes] = SLOPE_TRANSIENT * np.sqrt(np.where(n > 0, np.nansum(v ** 2, axis=0) / np.maximum(n, 1), 0.0))
+        out[slopes] = SLOPE_TRANSIENT * _column_rms(X[cases.index.to_numpy()][:, slopes])
         return out
 
     def _healthy_templates(self, X: np.ndarray, speed: float, phase: np.ndarray) -> dict[tuple, np.ndarray]:
@@ -586,7 +582,12 @@ def _loo_rms(frames: list[pd.DataFrame], X: np.ndarray, phase: np.ndarray) -> np
             res.append(r)
     if not res:
         return np.zeros(X.shape[1])
-    sq = np.square(res)
+    return _column_rms(np.asarray(res))
+
+
+def _column_rms(v: np.ndarray) -> np.ndarray:
+    """The RMS of each column of v over its finite entries (0 for a column without any)."""
+    sq = np.square(v)
     n = np.sum(np.isfinite(sq), axis=0)
     return np.sqrt(np.where(n > 0, np.nansum(sq, axis=0) / np.maximum(n, 1), 0.0))
 
@@ -644,8 +645,7 @@ def _best_on_segments(levels: list[tuple[float, np.ndarray]], x: np.ndarray, sig
         if t not in (0.0, 1.0):
             m = mu + t * d
             m[phase] = _wrap(m[phase])
-            sev = s * (s2 / s) ** t if s > 0 and s2 > 0 else s + t * (s2 - s)
-            yield sev, m, chi2_of(m)
+            yield _severity_at(s, s2, t), m, chi2_of(m)
 
 
 def _from_neutral(a: tuple[float, np.ndarray], b: tuple[float, np.ndarray], neutral: float, reach: float,
@@ -658,17 +658,24 @@ def _from_neutral(a: tuple[float, np.ndarray], b: tuple[float, np.ndarray], neut
     from nothing does not pass through every order of magnitude between the healthy floor and
     the level within the first percent of the severity."""
     (s_h, mu_h), (s_f, mu_f) = (a, b) if a[0] == neutral else (b, a)
+    step = _residual(mu_f, mu_h, phase)
+    both = logged & np.isfinite(mu_h) & np.isfinite(mu_f)
+    values_h, values_f = 10.0 ** mu_h[both], 10.0 ** mu_f[both]
     best = None
     for w in np.linspace(1.0 - reach, 1.0, NEUTRAL_STEPS, endpoint=False):
-        m = mu_h + w * _residual(mu_f, mu_h, phase)
-        both = logged & np.isfinite(mu_h) & np.isfinite(mu_f)
-        m[both] = np.log10((1.0 - w) * 10.0 ** mu_h[both] + w * 10.0 ** mu_f[both])
+        m = mu_h + w * step
+        m[both] = np.log10((1.0 - w) * values_h + w * values_f)
         m[phase] = _wrap(m[phase])
-        sev = s_h * (s_f / s_h) ** w if s_h > 0 and s_f > 0 else s_h + w * (s_f - s_h)
         c = chi2_of(m)
         if best is None or c < best[2]:
-            best = (sev, m, c)
+            best = (_severity_at(s_h, s_f, w), m, c)
     return best
+
+
+def _severity_at(s: float, s2: float, t: float) -> float:
+    """The severity at the fraction t of the way from s to s2: geometric when both are positive,
+    else linear."""
+    return s * (s2 / s) ** t if s > 0 and s2 > 0 else s + t * (s2 - s)
 
 
 def _outermost(levels: list, i: int, neutral: float | None) -> bool:

@@ -11,7 +11,8 @@ against synthetic signals whose amplitudes, phases and frequencies are known exa
 - touchdowns counted from a counter and from a contact flag with a known number of rising edges;
 - white noise of RMS s gives a line noise of 2 s / sqrt(N), above 3.5x and, beside strong
   harmonics, around 2x and in the sub-synchronous band;
-- a ramp beside whole-revolution harmonics: the mean's slope is the ramp's;
+- a ramp beside whole-revolution harmonics: the mean's slope is the ramp's; over white noise it
+  scatters by twice the noise per line over the window;
 - the controller's parity residual: 0 up to rounding for the paper's PID of any gains, also
   updating every second recorded sample; for a jittered or lost sample, |b| sigma_d with b the
   PID's coefficients and sigma_d the input error per step; and the same for the controller FMU
@@ -201,6 +202,22 @@ def test_mean_slope_of_a_ramp_beside_harmonics():
     assert F.mean_slope(x, H, half) == pytest.approx(7e-6, rel=1e-9)
     out, _ = F.extract(t, {"lower.y.Ys": x, "spin.speed": w}, {"lower": None})
     assert out["lower.y.Ys_slope_um_s"] == pytest.approx(7.0, rel=1e-9)
+
+
+def test_mean_slope_of_white_noise_scatters_by_twice_the_line_noise_over_the_window():
+    # The diagnosis's noise of a slope (`Classifier.noise_sigma`): 2 eps / T, eps the noise per
+    # line (here of the sub-synchronous band, as there), T the window. 400 windows of 10
+    # revolutions: the standard deviation's relative standard error is 1 / sqrt(800), 3.5%; 12%.
+    t, _ = timebase(n_rev=10)
+    n, s = len(t), 0.5e-6
+    rng = np.random.default_rng(21)
+    half = n // 2
+    slopes, eps = [], []
+    for _ in range(400):
+        x = rng.normal(0.0, s, n)
+        slopes.append(F.mean_slope(x, H, half))
+        eps.append(F.band_noise(x, H, F_ROT, 0.0, F.SUBSYNC_BELOW))
+    assert float(np.std(slopes)) == pytest.approx(2 * float(np.mean(eps)) / (n * H), rel=0.12)
 
 
 def pid(samples, a_pr, b_dif, c_int, t2):
