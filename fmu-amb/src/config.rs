@@ -169,6 +169,53 @@ pub struct SensorBias {
     pub offset: f64,
 }
 
+/// The controller's sine generator, for identification on the running machine (the ISO 14839-3
+/// sensitivity, the dynamic compliance, active diagnosis): at every sampling instant t_k the
+/// current `amplitude sin(2 pi frequency t_k)` (A) is added to the excitation input, so that it
+/// reaches I* with the excitation's one-sample delay. Its phase is locked to the time t, so two
+/// runs, or a run and its branch, carry the same sine. Off at amplitude 0 (the default).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Probe {
+    /// Amplitude (A), 0 <= amplitude <= [`PROBE_MAX_AMPLITUDE`].
+    pub amplitude: f64,
+    /// Frequency (Hz), 0 <= frequency < 1 / (2 T2).
+    pub frequency: f64,
+}
+
+/// The largest probe amplitude (A): far beyond any machine's coil currents, still refusing nonsense.
+pub const PROBE_MAX_AMPLITUDE: f64 = 1e4;
+
+impl Probe {
+    pub const OFF: Probe = Probe { amplitude: 0.0, frequency: 0.0 };
+
+    /// The generator's current at the time `t` (A).
+    #[inline]
+    pub fn current(&self, t: f64) -> f64 {
+        if self.amplitude == 0.0 {
+            0.0
+        } else {
+            self.amplitude * (std::f64::consts::TAU * self.frequency * t).sin()
+        }
+    }
+
+    /// Amplitude in [0, 1e4] A, frequency in [0, 1/(2 T2)) Hz (below the sampling's Nyquist
+    /// frequency, where a sampled sine is still that sine); `p` prefixes the fields.
+    pub fn validate(&self, p: &str, t2: f64) -> Result<(), ConfigError> {
+        if !(self.amplitude >= 0.0 && self.amplitude <= PROBE_MAX_AMPLITUDE) {
+            return Err(bad(format!("{p}.amplitude"), self.amplitude, format!("0 <= amplitude <= {} (A)", readable(PROBE_MAX_AMPLITUDE))));
+        }
+        let nyquist = 0.5 / t2;
+        if !(self.frequency >= 0.0 && self.frequency < nyquist) {
+            return Err(bad(
+                format!("{p}.frequency"),
+                self.frequency,
+                format!("0 <= frequency < 1 / (2 T2) = {} Hz (the Nyquist frequency of the sampling)", readable(nyquist)),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Settings of one channel (one axis of one AMB: its opposed magnet pair).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChannelConfig {
@@ -181,6 +228,8 @@ pub struct ChannelConfig {
     pub magnet: MagnetConstants,
     pub feed_forward: FeedForward,
     pub faults: ChannelFaults,
+    /// The sine generator (off unless set; tunable during a run).
+    pub probe: Probe,
 }
 
 /// The axes of a bearing.
@@ -349,10 +398,13 @@ impl ControllerConfig {
                     z.validate(&format!("{p}.z"))?;
                     y.faults.sampling.validate(&format!("{p}.y.faults.sampling"), t2)?;
                     z.faults.sampling.validate(&format!("{p}.z.faults.sampling"), t2)?;
+                    y.probe.validate(&format!("{p}.y.probe"), t2)?;
+                    z.probe.validate(&format!("{p}.z.probe"), t2)?;
                 }
                 BearingAxes::Axial { x } => {
                     x.validate(&format!("{p}.x"))?;
                     x.faults.sampling.validate(&format!("{p}.x.faults.sampling"), t2)?;
+                    x.probe.validate(&format!("{p}.x.probe"), t2)?;
                 }
             }
         }
@@ -402,6 +454,7 @@ mod tests {
             magnet: MagnetConstants { g_m: 1.0, l0: 0.01, s0: 3.0e-4 },
             feed_forward: FeedForward::None,
             faults: ChannelFaults::default(),
+            probe: Probe::OFF,
         }
     }
 

@@ -14,6 +14,7 @@
 //! | `<b>.<ax>.I0`, `Imax` | parameter, fixed | A |
 //! | `<b>.<ax>.fault.*` (flags Boolean, times s, values) | parameter, fixed | |
 //! | `<b>.<ax>.fault.lost_samples`, `t_lost`, `jitter`, `t_jitter`; Integers `fault.lost_seed`, `fault.jitter_seed` | parameter, tunable | -, s, s, s |
+//! | `<b>.<ax>.probe.amplitude`, `probe.frequency`: the sine generator ([`Probe`]) | parameter, tunable | A, Hz |
 //! | `<b>.<ax>.samples_lost` (Integer) | output, discrete | |
 //!
 //! Fault parameters: `fault.no_force` + `fault.t_fail`; `fault.gain_change` + `fault.t_change` +
@@ -251,6 +252,8 @@ impl Draft {
             w.put_u8(tag);
             w.put_f64(a);
             w.put_f64(b);
+            w.put_f64(c.probe.amplitude);
+            w.put_f64(c.probe.frequency);
         };
         for b in &self.bearings {
             w.put_str(&b.name);
@@ -315,6 +318,7 @@ impl Draft {
                 2 => FeedForward::Weight { m0: a, g: b },
                 t => return Err(format!("controller state: unknown feed-forward {t}")),
             };
+            let probe = Probe { amplitude: r.f64()?, frequency: r.f64()? };
             Ok(ChannelConfig {
                 pid: PidGains { a_pr: v[0], b_dif: v[1], c_int: v[2] },
                 force_law: ForceLawGains { k_d: v[3], d_d: v[4] },
@@ -323,6 +327,7 @@ impl Draft {
                 magnet: MagnetConstants { g_m: v[7], l0: v[8], s0: v[9] },
                 feed_forward,
                 faults: ChannelFaults::default(),
+                probe,
             })
         };
         let nb = r.u64()? as usize;
@@ -425,6 +430,8 @@ pub enum ChanReal {
     TLost,
     Jitter,
     TJitter,
+    ProbeAmplitude,
+    ProbeFrequency,
 }
 
 impl ChanReal {
@@ -441,6 +448,11 @@ impl ChanReal {
     /// The sampling faults, tunable (the running controller takes them at once).
     fn is_sampling_fault(self) -> bool {
         matches!(self, ChanReal::LostSamples | ChanReal::TLost | ChanReal::Jitter | ChanReal::TJitter)
+    }
+
+    /// The sine generator's settings, tunable (the running controller takes them at once).
+    fn is_probe(self) -> bool {
+        matches!(self, ChanReal::ProbeAmplitude | ChanReal::ProbeFrequency)
     }
 
     /// The tunable gains, which the running controller holds.
@@ -470,7 +482,7 @@ pub enum RealVar {
 use Causality as C;
 use Variability as V;
 
-const CHAN_REALS: [(ChanReal, &str, C, V, &str, &str); 28] = [
+const CHAN_REALS: [(ChanReal, &str, C, V, &str, &str); 30] = [
     (ChanReal::Ys, "Ys", C::Input, V::Continuous, "m", "sensor signal Y_s, positive towards the + magnet"),
     (ChanReal::IExc, "I_exc", C::Input, V::Continuous, "A", "excitation current added to I* (sampled with Y_s)"),
     (ChanReal::IccPlus, "Icc_plus", C::Output, V::Discrete, "A", "current command of the + magnet: clamp(I0 - I*, 0, Imax)"),
@@ -499,6 +511,8 @@ const CHAN_REALS: [(ChanReal, &str, C, V, &str, &str); 28] = [
     (ChanReal::TLost, "fault.t_lost", C::Parameter, V::Tunable, "s", "lost-samples fault: time"),
     (ChanReal::Jitter, "fault.jitter", C::Parameter, V::Tunable, "s", "RMS of the sampling instants' deviation from t0 + k T2 (at most T2 / 10), from fault.t_jitter"),
     (ChanReal::TJitter, "fault.t_jitter", C::Parameter, V::Tunable, "s", "jitter fault: time"),
+    (ChanReal::ProbeAmplitude, "probe.amplitude", C::Parameter, V::Tunable, "A", "sine generator: amplitude of the current amplitude sin(2 pi frequency t_k) added to I_exc at each sample (0 = off)"),
+    (ChanReal::ProbeFrequency, "probe.frequency", C::Parameter, V::Tunable, "Hz", "sine generator: frequency, below the Nyquist frequency 1 / (2 T2)"),
 ];
 
 const CHAN_BOOLS: [(ChanBool, &str, &str); 5] = [
@@ -549,6 +563,7 @@ fn units() -> Vec<UnitDefinition> {
         ("A/(m.s)", [0, -1, -1, 1, 0, 0, 0, 0]),
         ("N/m", [1, 0, -2, 0, 0, 0, 0, 0]),
         ("N.s/m", [1, 0, -1, 0, 0, 0, 0, 0]),
+        ("Hz", [0, 0, -1, 0, 0, 0, 0, 0]),
     ]
     .into_iter()
     .map(|(n, e)| UnitDefinition::si(n, e))
@@ -572,6 +587,8 @@ fn chan_range(q: ChanReal) -> Option<(f64, f64)> {
         ChanReal::TLost | ChanReal::TJitter => (0.0, f64::MAX),
         ChanReal::LostSamples => (0.0, 1.0),
         ChanReal::Jitter => (0.0, JITTER_MAX_FRACTION * T2_RANGE.1),
+        ChanReal::ProbeAmplitude => (0.0, PROBE_MAX_AMPLITUDE),
+        ChanReal::ProbeFrequency => (0.0, 0.5 / T2_RANGE.0),
         ChanReal::IccPlus | ChanReal::IccMinus | ChanReal::IStar | ChanReal::Error => return None,
     })
 }
@@ -605,6 +622,8 @@ fn get_chan_real(d: &Draft, i: usize, q: ChanReal) -> f64 {
         ChanReal::TLost => f.sampling.lost_from,
         ChanReal::Jitter => f.sampling.jitter_rms,
         ChanReal::TJitter => f.sampling.jitter_from,
+        ChanReal::ProbeAmplitude => c.probe.amplitude,
+        ChanReal::ProbeFrequency => c.probe.frequency,
     }
 }
 
@@ -907,6 +926,14 @@ impl AmbFmu {
                         _ => s.law.d_d,
                     }
                 }
+                Some(ctl) if q.is_probe() => {
+                    let probe = ctl.channel(i).state.probe;
+                    if q == ChanReal::ProbeAmplitude {
+                        probe.amplitude
+                    } else {
+                        probe.frequency
+                    }
+                }
                 _ => get_chan_real(d, i, q),
             },
         })
@@ -963,6 +990,15 @@ impl AmbFmu {
                         }
                     }
                 }
+                _ if q.is_probe() => {
+                    let mut probe = d.channel(i).probe;
+                    if q == ChanReal::ProbeAmplitude {
+                        probe.amplitude = value;
+                    } else {
+                        probe.frequency = value;
+                    }
+                    self.set_probe(i, probe)?;
+                }
                 _ if q.is_sampling_fault() => {
                     let mut f = d.faults[i].sampling;
                     match q {
@@ -999,6 +1035,18 @@ impl AmbFmu {
 }
 
 impl AmbFmu {
+    /// A new sine generator of channel i: into the draft and the running controller (checked
+    /// against T2 there; before initialization, at fmi2ExitInitializationMode).
+    fn set_probe(&mut self, i: usize, probe: Probe) -> Result<(), String> {
+        if let Some(ctl) = self.state.controller.as_mut() {
+            let name = &self.state.draft.channel_names()[i];
+            probe.validate(&format!("{name}.probe"), self.state.draft.t2).map_err(|e| e.to_string())?;
+            ctl.set_probe(i, probe);
+        }
+        self.state.draft.channel_mut(i).probe = probe;
+        Ok(())
+    }
+
     /// New sampling faults of channel i: into the draft and the running controller (its jitter
     /// checked against T2 there; before initialization, at fmi2ExitInitializationMode).
     fn set_sampling_faults(&mut self, i: usize, f: SamplingFaults) -> Result<(), String> {

@@ -4,7 +4,7 @@
 
 use crate::config::{
     BearingAxes, BearingConfig, ChannelConfig, ChannelFaults, ConfigError, ControlMode, ControllerConfig, FeedForward,
-    ForceLawGains, MagnetConstants, PidGains,
+    ForceLawGains, MagnetConstants, PidGains, Probe,
 };
 use machine::{Machine, Orientation};
 
@@ -51,6 +51,7 @@ fn channel(magnet: &machine::Magnet, pid: PidGains, force_law: ForceLawGains, fe
         magnet: MagnetConstants { g_m: magnet.g_m, l0: magnet.l0, s0: magnet.s0 },
         feed_forward,
         faults: ChannelFaults::default(),
+        probe: Probe::OFF,
     }
 }
 

@@ -22,6 +22,7 @@ pub mod from_machine;
 
 pub use config::{
     BearingAxes, BearingConfig, ChannelConfig, ChannelFaults, ConfigError, ControlMode, ControllerConfig, FeedForward,
-    ForceLawGains, GainChange, MagnetConstants, PidGains, SamplingFaults, SensorBias, SensorStuck, JITTER_MAX_FRACTION,
+    ForceLawGains, GainChange, MagnetConstants, PidGains, Probe, SamplingFaults, SensorBias, SensorStuck, JITTER_MAX_FRACTION,
+    PROBE_MAX_AMPLITUDE,
 };
 pub use controller::{ChannelOutputs, Controller, InexactSampling, StateError, StepError};

@@ -42,10 +42,10 @@ fn the_table_validates_and_names_every_channel() {
     for name in ["top.y.Ys", "top.z.Icc_plus", "axial.x.Icc_minus", "axial.x.A_pr", "top.t0", "T2", "mode", "top.y.fault.no_force"] {
         assert!(xml.contains(&format!("name=\"{name}\"")), "{name}");
     }
-    // 3 channels x 28 Reals + T2 + 2 bearings' t0; 3 x 5 Booleans; mode and 3 x (2 seeds and
+    // 3 channels x 30 Reals + T2 + 2 bearings' t0; 3 x 5 Booleans; mode and 3 x (2 seeds and
     // the count of lost samples) Integers.
     let count = |t: VarType| md.variables.iter().filter(|v| v.var_type() == t).count();
-    assert_eq!((count(VarType::Real), count(VarType::Boolean), count(VarType::Integer)), (87, 15, 10));
+    assert_eq!((count(VarType::Real), count(VarType::Boolean), count(VarType::Integer)), (93, 15, 10));
     let out = md.variables.iter().find(|v| v.name == "top.y.Icc_plus").unwrap();
     assert_eq!((out.causality, out.variability), (Causality::Output, Variability::Discrete));
     assert_eq!(out.dependencies, Some(vec![]), "no direct feedthrough (one-sample delay)");
@@ -169,15 +169,98 @@ fn serialized_state_continues_bit_identically() {
             .collect()
     };
     drive(&mut fmu, 0, 200);
+    let bytes = serialized(&fmu);
+    let reference = drive(&mut fmu, 200, 600);
+    let mut other = restored(&bytes);
+    assert_eq!(drive(&mut other, 200, 600), reference);
+}
+
+/// The FMU's state as the bytes fmi2SerializeFMUstate hands out.
+fn serialized(fmu: &AmbFmu) -> Vec<u8> {
     let mut w = ByteWriter::new();
     AmbFmu::write_state(&fmu.save_state(), &mut w);
-    let bytes = w.into_bytes();
-    let reference = drive(&mut fmu, 200, 600);
+    w.into_bytes()
+}
 
+/// A fresh instance of the test configuration set to the serialized state `bytes` (all of them read).
+fn restored(bytes: &[u8]) -> AmbFmu {
     let mut other = AmbFmu::new(&config(), MODEL_IDENTIFIER, GUID).unwrap();
-    let mut r = ByteReader::new(&bytes);
+    let mut r = ByteReader::new(bytes);
     let st = AmbFmu::read_state(&mut r).unwrap();
     r.finish().unwrap();
     other.restore_state(&st);
-    assert_eq!(drive(&mut other, 200, 600), reference);
+    other
+}
+
+/// The sine generator against the same sine driven by the master through `I_exc`: with the sensor
+/// at zero the law adds nothing, so I* is the excitation read at the latest sample, and the two
+/// runs agree sample for sample (to rounding: the generator takes t_k from the sampler's clock,
+/// the master n T2).
+#[test]
+fn the_probe_equals_the_same_sine_driven_through_i_exc() {
+    let (amplitude, frequency) = (0.25, 137.0);
+    let sine = |t: f64| amplitude * (std::f64::consts::TAU * frequency * t).sin();
+    let run = |use_probe: bool| -> Vec<f64> {
+        let mut fmu = AmbFmu::new(&config(), MODEL_IDENTIFIER, GUID).unwrap();
+        let (amp, freq, exc, i_star) =
+            (vr(&fmu, "top.y.probe.amplitude"), vr(&fmu, "top.y.probe.frequency"), vr(&fmu, "top.y.I_exc"), vr(&fmu, "top.y.I_star"));
+        fmu.initialize().unwrap();
+        if use_probe {
+            fmu.set_real(amp, amplitude).unwrap();
+            fmu.set_real(freq, frequency).unwrap();
+            assert_eq!((fmu.get_real(amp).unwrap(), fmu.get_real(freq).unwrap()), (amplitude, frequency));
+        }
+        (0..400)
+            .map(|n| {
+                let t = n as f64 * T2;
+                if !use_probe {
+                    fmu.set_real(exc, sine(t)).unwrap();
+                }
+                fmu.step(t, T2);
+                fmu.get_real(i_star).unwrap()
+            })
+            .collect()
+    };
+    let (probed, driven) = (run(true), run(false));
+    assert!(driven.iter().map(|x| x.abs()).fold(0.0, f64::max) > 0.99 * amplitude);
+    for (n, (a, b)) in probed.iter().zip(&driven).enumerate() {
+        assert!((a - b).abs() < 1e-12, "step {n}: probe {a} vs I_exc {b}");
+    }
+}
+
+#[test]
+fn a_probe_above_the_nyquist_frequency_is_refused_naming_it() {
+    let mut fmu = AmbFmu::new(&config(), MODEL_IDENTIFIER, GUID).unwrap();
+    let freq = vr(&fmu, "top.z.probe.frequency");
+    fmu.set_real(freq, 6000.0).unwrap();
+    let e = fmu.initialize().unwrap_err();
+    assert!(e.contains("bearings[0].z.probe.frequency") && e.contains("5000 Hz"), "{e}");
+    fmu.set_real(freq, 100.0).unwrap();
+    fmu.initialize().unwrap();
+    let e = fmu.set_real(freq, 5000.0).unwrap_err();
+    assert!(e.contains("top.z.probe.frequency") && e.contains("Nyquist"), "{e}");
+    assert_eq!(fmu.get_real(freq).unwrap(), 100.0, "a refused value leaves the probe as it was");
+}
+
+#[test]
+fn a_serialized_state_keeps_the_probe_and_its_phase() {
+    let mut fmu = AmbFmu::new(&config(), MODEL_IDENTIFIER, GUID).unwrap();
+    fmu.initialize().unwrap();
+    let (amp, freq, out) = (vr(&fmu, "axial.x.probe.amplitude"), vr(&fmu, "axial.x.probe.frequency"), vr(&fmu, "axial.x.I_star"));
+    fmu.set_real(amp, 0.1).unwrap();
+    fmu.set_real(freq, 333.0).unwrap();
+    let drive = |fmu: &mut AmbFmu, from: usize, to: usize| -> Vec<u64> {
+        (from..to)
+            .map(|n| {
+                fmu.step(n as f64 * T2, T2);
+                fmu.get_real(out).unwrap().to_bits()
+            })
+            .collect()
+    };
+    drive(&mut fmu, 0, 100);
+    let bytes = serialized(&fmu);
+    let reference = drive(&mut fmu, 100, 300);
+    let mut other = restored(&bytes);
+    assert_eq!((other.get_real(amp).unwrap(), other.get_real(freq).unwrap()), (0.1, 333.0));
+    assert_eq!(drive(&mut other, 100, 300), reference);
 }

@@ -28,6 +28,18 @@ fn modal_model(c: &mut Criterion) {
     }
 }
 
+/// The build time's growth with the mesh, 1e3 to 1e5 elements: linear (the banded assembly and the
+/// subspace iteration are O(n K^2)) gives 10 times per decade, a quadratic part 100.
+fn modal_model_fine_meshes(c: &mut Criterion) {
+    let mut group = c.benchmark_group("modal model, fine mesh");
+    group.sample_size(10);
+    for elements in [1_000, 10_000, 100_000] {
+        let machine = refined_test_stand(elements);
+        group.bench_function(format!("{elements} elements"), |b| b.iter(|| ModalModel::build(black_box(&machine)).unwrap()));
+    }
+    group.finish();
+}
+
 fn campbell_diagram(c: &mut Criterion) {
     let machine = refined_test_stand(50);
     let (_, _, model) = ModalModel::build(&machine).unwrap();
@@ -38,5 +50,5 @@ fn campbell_diagram(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, modal_model, campbell_diagram);
+criterion_group!(benches, modal_model, modal_model_fine_meshes, campbell_diagram);
 criterion_main!(benches);

@@ -148,7 +148,7 @@ def validate_main(argv: list[str]) -> int:
     ap.add_argument("--full", action="store_true", help="the test stand and RSM databases and 200 blind cases "
                     "(default: the reduced version, diagnosis-small.toml and 30 cases)")
     ap.add_argument("--cases", type=int, nargs="+", help="blind cases per database spec")
-    ap.add_argument("--seed", type=int, default=9, help="the test set's seed (default 9)")
+    ap.add_argument("--seed", type=int, default=11, help="the test set's seed (default 11, the first blind set of docs/diagnosis.md)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", help="output folder (default out/diagnosis-validation[-full])")
     ap.add_argument("--no-progress", action="store_true")

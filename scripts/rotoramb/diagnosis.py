@@ -60,18 +60,25 @@ RESOLUTION = {"Ys": 1e-4, "I": 1e-4}
 """Amplitude resolution a0 relative to the magnet gap S0 (Y_s) and to the bias current I0 (I*)."""
 NOISE_RESOLUTION = 1e-6
 """The noise features' resolution relative to the magnet gap S0."""
-AMPLITUDES = ("amp1", "amp2", "amp3", "sub")
-FLOORS = {"mean": 1.0, "slope": 1.0, "amp1": 0.04, "amp2": 0.04, "amp3": 0.04, "sub": 0.15, "noise": 0.0,
-          "gain": 0.001, "phase": 0.05, "noise_gain": 0.0, "residual": 0.05, "ellipticity": 0.05, "touchdowns": 0.1}
+AMPLITUDES = ("amp1", "amp2", "amp3", "sub", "probe", "probe_sb")
+"""The amplitude kinds: the harmonics, the strongest sub-synchronous line, a probe's line and its
+sidebands (`features.probe_lines`)."""
+FLOORS = {"mean": 1.0, "slope": 1.0, "amp1": 0.04, "amp2": 0.04, "amp3": 0.04, "sub": 0.15, "probe": 0.04, "probe_sb": 0.04, "noise": 0.0,
+          "gain": 0.001, "phase": 0.05, "noise_gain": 0.0, "residual": 0.05, "ellipticity": 0.05, "touchdowns": 0.1,
+          "contact": 0.05}
 """The model's tolerance per feature type: means in units of a0, slopes in units of a0 per window,
 log10 amplitudes, gains and parity residuals in decades, phases in degrees, ellipticity,
-log10(1 + touchdowns)."""
+log10(1 + touchdowns), the contact share (a fraction of the window)."""
 RESIDUAL_RESOLUTION = 1e-3
 """The parity residual's resolution (`features.parity_residual` relative to the 1x gain): a
 healthy controller's residual is rounding, 1e-13 with noise and up to 1e-5 for a noise-free
 database case (the least squares then meet nearly collinear columns); a 5 us jitter at
 T2 = 100 us is about 1 on both machines."""
 RAMP_KINDS = ("sensor_drift",)
+MIRRORED_KINDS = ("supply_drop", "current_limit", "axis_failure", "sensor_dead")
+"""The fault kinds that take an axis's centring force and leave the rest of the machine as it was,
+symmetric in that axis: the supply too low for the bias, the current limit below it, no force, a
+dead sensor (`Classifier._mirrored`). A lost coil is not: the remaining magnet pulls one way."""
 """The fault kinds whose slope is the fault itself (a drift's rate: its severity, exact)."""
 SLOPE_TRANSIENT = 1.0
 """Of any other fault, the slopes' tolerance is this fraction of their own size (RMS over the
@@ -135,19 +142,30 @@ def feature_space(layout: Layout, columns) -> list[Feature]:
             out.append(Feature(f"{p}.Ys_mean_um", "mean", "Ys", b))
             out += [Feature(f"{p}.Ys_{k}x_amp_um", f"amp{k}", "Ys", b) for k in feats.HARMONICS]
             out.append(Feature(f"{p}.Ys_sub_amp_um", "sub", "Ys", b))
+            for n in range(1, MAX_PROBES + 1):
+                out.append(Feature(f"{p}.Ys_probe{n}_amp_um", "probe", "Ys", b))
+                out += [Feature(f"{p}.Ys_probe{n}_sb{k}{side}_amp_um", "probe_sb", "Ys", b) for k in feats.SIDEBANDS for side in "mp"]
             out.append(Feature(f"{p}.Ys_noise_um", "noise", "Ys", b))
             out.append(Feature(f"{p}.Ys_slope_um_s", "slope", "Ys", b))
             out.append(Feature(f"{p}.I_mean_A", "mean", "I", b))
+            out += [Feature(f"{p}.Icoil_{side}_mean_A", "mean", "I", b) for side in ("plus", "minus")]
             out.append(Feature(f"{p}.I_slope_A_s", "slope", "I", b))
             out.append(Feature(f"{p}.I_Ys_1x_gain", "gain", None, b))
             out.append(Feature(f"{p}.I_Ys_1x_phase_deg", "phase", None, b))
             out.append(Feature(f"{p}.{NOISE_GAIN}", "noise_gain", None, b))
             out.append(Feature(f"{p}.I_Ys_residual", "residual", None, b))
         out.append(Feature(f"{b}.orbit_ellipticity", "ellipticity", None, b))
-        out.append(Feature(f"{b}.touchdown_count", "touchdowns", None, b))
+        # The contact share where it is recorded, else the count: a rotor resting on its retainer
+        # chatters under sensor noise, which a noise-free database case cannot count.
+        if f"{b}.contact_share" in have:
+            out.append(Feature(f"{b}.contact_share", "contact", None, b))
+        else:
+            out.append(Feature(f"{b}.touchdown_count", "touchdowns", None, b))
     return [f for f in out if f.column in have]
 
 
+MAX_PROBES = 8
+"""The most probes the feature space looks for (`features.probes_of` numbers them from 1)."""
 LOGGED = (*AMPLITUDES, "noise", "gain", "noise_gain", "residual", "touchdowns")
 """The feature kinds held as log10 of a value (`Classifier.template`)."""
 NOISE_GAIN = "I_Ys_noise_gain"
@@ -178,6 +196,9 @@ class Database:
     name: str
     levels: dict = field(default_factory=dict)
     """(fault, target) -> the sorted severities."""
+    probes: tuple = ()
+    """The controller's sine generators every case ran with (`features.probes_of` of the
+    campaign's start values): a recording to diagnose is taken with the same."""
 
     @classmethod
     def load(cls, folder: str | Path, machine: str | Path | None = None) -> "Database":
@@ -199,7 +220,8 @@ class Database:
         if not machine_file.is_file():
             raise DatabaseError(f"no machine file {machine_file} (give --machine)")
         levels = {k: sorted(set(g["severity"])) for k, g in df.groupby(["fault", "target"])}
-        return cls(df, loads, machine_file, summary.get("campaign", folder.name), levels)
+        probes = feats.probes_of(summary.get("settings", {}).get("parameters", {}))
+        return cls(df, loads, machine_file, summary.get("campaign", folder.name), levels, probes)
 
 
 @dataclass
@@ -304,9 +326,21 @@ class Classifier:
 
     @staticmethod
     def lines(f: Feature, revolutions: int) -> float:
-        """The number of DFT lines an amplitude is the largest of: 1 for a harmonic, the
-        sub-synchronous band's lines for `_sub_amp`."""
+        """The number of DFT lines an amplitude is the largest of: 1 for a harmonic or a probe's
+        line, the sub-synchronous band's lines for `_sub_amp`."""
         return max(1.0, math.ceil(feats.SUBSYNC_BELOW * revolutions) - 1.0) if f.kind == "sub" else 1.0
+
+    def tapered(self, f: Feature) -> bool:
+        """Whether the feature's lines are fitted with the Hann taper (`features.line_amplitudes`):
+        the probes' lines, and the harmonics of a database run with probes."""
+        return f.kind in ("probe", "probe_sb") or (bool(self.db.probes) and f.kind in ("amp1", "amp2", "amp3"))
+
+    def noise_power(self, f: Feature, revolutions: int) -> float:
+        """The mean of the noise's |amplitude|^2 an amplitude feature collects, in units of the
+        noise per line squared: H_M = sum 1/k for the largest of M lines (`lines`); times
+        `features.TAPER_NOISE_POWER` for a tapered fit (`tapered`)."""
+        power = float(np.sum(1.0 / np.arange(1, int(self.lines(f, revolutions)) + 1)))
+        return power * (feats.TAPER_NOISE_POWER if self.tapered(f) else 1.0)
 
     def template(self, f: Feature, table: pd.DataFrame, a0: dict, floor: dict, local: dict, revolutions: int) -> np.ndarray:
         """The database's cases in the feature space as this recording would measure them: a
@@ -319,7 +353,7 @@ class Classifier:
         v = table[f.column].to_numpy(float) if f.column in table else None
         if f.kind in AMPLITUDES:
             eps = local[f.column]
-            h = float(np.sum(1.0 / np.arange(1, int(self.lines(f, revolutions)) + 1)))
+            h = self.noise_power(f, revolutions)
             return np.log10(np.sqrt(v ** 2 + eps ** 2 * h) + a0[(f.bearing, f.signal)])
         if f.kind == "noise":
             # A signal that is exactly silent (a dead sensor reads 0) carries no noise either.
@@ -369,7 +403,8 @@ class Classifier:
         angle in degrees or in decades. A noise by the estimator's scatter (`NOISE_ESTIMATE`)."""
         axis = f.column.rsplit(".", 1)[0]
         if f.kind in AMPLITUDES:
-            return float(local[f.column] / (math.sqrt(2) * (measured[f.column] + a0[(f.bearing, f.signal)]) * math.log(10)))
+            eps = local[f.column] * (math.sqrt(feats.TAPER_NOISE_POWER) if self.tapered(f) else 1.0)
+            return float(eps / (math.sqrt(2) * (measured[f.column] + a0[(f.bearing, f.signal)]) * math.log(10)))
         if f.kind in ("mean", "slope"):
             eps = float(measured.get(f"{axis}.{f.signal}_sub_noise_{feats.SIGNALS[f.signal][0]}", math.nan))
             if not np.isfinite(eps):
@@ -442,10 +477,11 @@ class Classifier:
         likelihood ratio compares every hypothesis under the same sigma."""
         for key, g in db.table.groupby(["fault", "kind", "target", *db.loads], sort=False):
             params = dict(zip(["fault", "kind", "target", *db.loads], key))
+            Xh = self._mirrored(X, g, params, space, x)
             levels, frames = [], []
             for sev, gl in g.groupby("severity", sort=True):
                 frames.append(gl)
-                mu = _interpolate(gl["speed_rpm"].to_numpy(), X[gl.index.to_numpy()], speed, phase)
+                mu = _interpolate(gl["speed_rpm"].to_numpy(), Xh[gl.index.to_numpy()], speed, phase)
                 if mu is not None:
                     levels.append((float(sev), mu))
             reached = reached or bool(levels)
@@ -457,7 +493,7 @@ class Classifier:
             healthy_mu = healthy_at.get(tuple(params[k] for k in db.loads))
             if neutral is not None and healthy_mu is not None and neutral not in own:
                 levels = sorted(levels + [(float(neutral), healthy_mu)], key=lambda lv: lv[0])
-            sigma = np.sqrt(base ** 2 + _loo_rms(frames, X, phase) ** 2 + self._transient(params["kind"], g, X, slopes) ** 2)
+            sigma = np.sqrt(base ** 2 + _loo_rms(frames, Xh, phase) ** 2 + self._transient(params["kind"], g, Xh, slopes) ** 2)
             log_norm = float(np.sum(np.log(sigma / base)))
             h = (params["fault"], params["target"])
             common = min((chi2 for sev, _, chi2 in _best_on_segments(levels, x, base, phase, neutral, logged=logged)
@@ -490,6 +526,42 @@ class Classifier:
         return Diagnosis(ranked, bool(top["chi2"] <= threshold), threshold, n, speed,
                          {f.column: float(v) for f, v in zip(space, x)}, {f.column: float(s) for f, s in zip(space, sigmas_of[(top["fault"], top["target"])])},
                          top, refs, X[grid == near], detection)
+
+    def _mirrored(self, X: np.ndarray, cases: pd.DataFrame, params: dict, space: list[Feature], x: np.ndarray) -> np.ndarray:
+        """The hypothesis's database cases with each one's static state on the recording's side.
+
+        A fault of a kind in MIRRORED_KINDS leaves its axis without the force that centres it
+        (`MIRRORED_KINDS`); with no load along that axis the machine is symmetric in it, and the
+        rotor rests off centre on the + or the - side as its history has it: the database's cases
+        at neighbouring speeds may lie on opposite sides, and their interpolation on neither. So
+        a case whose target axis's mean Y_s has the other sign than the recording's is taken
+        mirrored: the means and slopes of Y_s and I* of that axis direction at every bearing
+        negated, and the two coils' mean currents of that axis direction swapped (the + coil of
+        one side is the - coil of the other). X itself when the kind, the target or the load do
+        not allow it."""
+        kind, target = params["kind"], params["target"]
+        if kind not in MIRRORED_KINDS or not target or target.rsplit(".", 1)[-1] not in ("y", "z"):
+            return X
+        ax = target.rsplit(".", 1)[-1]
+        if any(float(params[k]) != 0.0 for k in self.db.loads if k.endswith(f"acceleration_{ax}")):
+            return X
+        pivot = next((j for j, f in enumerate(space) if f.column == f"{target}.Ys_mean_um"), None)
+        if pivot is None or x[pivot] == 0.0:
+            return X
+        mine = [(j, f.column) for j, f in enumerate(space) if f.kind in ("mean", "slope") and f.column.split(".")[1:2] == [ax]]
+        flip = [j for j, c in mine if ".Icoil_" not in c]
+        index = {c: j for j, c in mine}
+        swap = [(j, index[c.replace("_plus_", "_minus_")]) for j, c in mine
+                if "Icoil_plus_" in c and c.replace("_plus_", "_minus_") in index]
+        rows = cases.index.to_numpy()
+        opposite = rows[np.sign(X[rows, pivot]) == -np.sign(x[pivot])]
+        if opposite.size == 0:
+            return X
+        out = X.copy()
+        out[np.ix_(opposite, flip)] *= -1.0
+        for a, b in swap:
+            out[opposite, a], out[opposite, b] = X[opposite, b], X[opposite, a]
+        return out
 
     @staticmethod
     def _transient(kind: str, cases: pd.DataFrame, X: np.ndarray, slopes: np.ndarray) -> np.ndarray:
@@ -725,7 +797,7 @@ def diagnose_recording(rec: Recording, db: Database) -> tuple[Diagnosis, dict]:
     machine = Machine(db.machine_file)
     layout = Layout.of(machine)
     validate(rec, layout)
-    measured, window = feats.extract(rec.time, rec.channels, feats.nearest_retainers(machine))
+    measured, window = feats.extract(rec.time, rec.channels, feats.nearest_retainers(machine), db.probes)
     return Classifier(db, layout, machine).diagnose(measured, window.revolutions), measured
 
 

@@ -26,11 +26,34 @@ Per axis, of Y_s and of I* over the analysis window:
   linear time-invariant law of the recorded Y_s explains, per RMS step of Y_s and relative to
   |I*_1 / Y_s,1| (nan without a 1x line): 0 up to rounding for a healthy digital controller, the
   sampling faults' signature (a jittered or lost sample is an input error the law passes on).
+With the controller's sine generators on (`Probe`, the FMU's `<b>.<ax>.probe.amplitude` and
+`.frequency`: active diagnosis, as an AMB can excite its own rotor), per probe n (1, 2, ... in
+`probes_of` order) and axis, of Y_s and of I*:
+- `<s>_probe<n>_amp_<unit>`: the line at the probe's frequency f_p, the rotor's response to it
+  (of I* on the probed axis: the ISO 14839-3 sensitivity times the probe's amplitude);
+- `<s>_probe<n>_sb<k>m_amp_<unit>`, `<s>_probe<n>_sb<k>p_amp_<unit>`, k = 1, 2: |X(|k f_rot - f_p|)|
+  and |X(k f_rot + f_p)|, the sidebands that a stiffness varying with the rotation angle makes of
+  the probe's response (a rotor whose bending stiffness differs between two directions, an open
+  or breathing crack, modulates at 2x; a symmetric rotor has none);
+- `<s>_probe<n>_noise_<unit>`, `<s>_probe<n>_sb<k>m_noise_<unit>`, `..._sb<k>p_noise_<unit>`: the
+  noise per line around each.
+All lines (1x, 2x, 3x, the probes' and their sidebands) are fitted together by least squares with
+a constant and a trend (`line_amplitudes`), so none leaks into another; the probes' lines are left
+out of the sub-synchronous search and of the noise estimates, and their sines (known: the
+generator's phase is locked to the time) are columns of the parity model.
+
+Per axis, when the amplifiers' coil currents are recorded (`<b>.<ax>.plus.current`,
+`.minus.current`): `Icoil_plus_mean_A`, `Icoil_minus_mean_A`, each coil's mean current (of what the
+probes' fitted lines leave), which the commands do not tell when an amplifier cannot follow them:
+a lost coil carries none, a supply too low for the bias or a current limit below it holds less.
+
 Per bearing: the 1x orbit of (Y_s,y, Y_s,z): forward and backward circle radii
 R_f = |Y + iZ| / 2, R_b = |Y - iZ| / 2 (y -> z the spin sense), semi-axes R_f + R_b and |R_f - R_b|,
 `orbit_ellipticity` minor / major, `orbit_direction` +1 forward, -1 backward; `touchdown_count`: the
 contacts of the retainer nearest to the bearing during the window (the increase of its
-`<r>.touchdowns` counter, or the rising edges of `<r>.contact`).
+`<r>.touchdowns` counter, or the rising edges of `<r>.contact`); `contact_share`: the share of the
+window the rotor touches that retainer (the mean of `<r>.contact`, when it is recorded), which,
+unlike the count, a rotor resting on the retainer keeps when sensor noise makes it chatter.
 
 Units in the names: `_um` displacements in micrometres, `_A` currents in amperes, `_um_s` and `_A_s`
 their rates per second.
@@ -59,6 +82,113 @@ MIN_REVOLUTIONS = 4
 (resolution f_rot / 4)."""
 SIGNALS = {"Ys": ("um", 1e6), "I": ("A", 1.0)}
 """Feature prefix -> (unit suffix, factor from SI)."""
+
+
+@dataclass(frozen=True)
+class Probe:
+    """The controller's sine generator on one channel: `amplitude` sin(2 pi `frequency` t) (A, Hz)
+    added to the channel's I* (the controller FMU's `<axis>.probe.amplitude`, `.frequency`)."""
+
+    axis: str
+    amplitude: float
+    frequency: float
+
+
+def probes_of(parameters: Mapping[str, float]) -> tuple[Probe, ...]:
+    """The probes that start values switch on: every `<b>.<ax>.probe.amplitude` > 0, with its
+    `.probe.frequency` (which must be given and positive), sorted by axis."""
+    out = []
+    for key, amplitude in parameters.items():
+        if not key.endswith(".probe.amplitude") or float(amplitude) == 0.0:
+            continue
+        axis = key[:-len(".probe.amplitude")]
+        frequency = parameters.get(f"{axis}.probe.frequency")
+        if frequency is None or not float(frequency) > 0.0:
+            raise ValueError(f"{axis}.probe.amplitude = {amplitude} A needs {axis}.probe.frequency > 0 Hz (got {frequency})")
+        out.append(Probe(axis, float(amplitude), float(frequency)))
+    return tuple(sorted(out, key=lambda p: p.axis))
+
+
+TAPER_NOISE_POWER = 1.5
+"""The variance of a line fitted with the Hann taper (`line_amplitudes`) over white noise, relative
+to the rectangular window's: N sum w^2 / (sum w)^2 = 3/2."""
+SIDEBANDS = (1, 2)
+"""The orders k of the probes' sidebands k f_rot +- f_p."""
+
+
+def probe_lines(probes, f_rot: float) -> list[tuple[str, float]]:
+    """(feature stem, frequency in Hz) of every probe line and sideband: `probe<n>` at f_p,
+    `probe<n>_sb<k>m` at |k f_rot - f_p| and `probe<n>_sb<k>p` at k f_rot + f_p. The two sidebands
+    of a pair are features of their own: the lower one may lie deep in the sub-synchronous band,
+    where the loop shapes the sensor noise tenfold, the upper one where the noise is white."""
+    out = []
+    for n, p in enumerate(probes, start=1):
+        out.append((f"probe{n}", p.frequency))
+        for k in SIDEBANDS:
+            out += [(f"probe{n}_sb{k}m", abs(k * f_rot - p.frequency)), (f"probe{n}_sb{k}p", k * f_rot + p.frequency)]
+    return out
+
+
+def probe_line_clash(probes, f_rot: float, span: float) -> str | None:
+    """Why the lines of `probes` cannot all be told apart over a window of `span` s at the
+    rotation frequency f_rot (Hz): two of the fitted lines (the 1x-3x harmonics, the probes' lines
+    and sidebands, `probe_lines`) closer than two resolutions 2 / span, or one at 0 Hz; None when
+    they can. (`line_amplitudes` gives nan for a line within one resolution of another, and a
+    database feature that is nan at one speed leaves the diagnosis.)"""
+    named = [(f"{k}x", k * f_rot) for k in HARMONICS] + list(probe_lines(probes, f_rot))
+    for i, (a, fa) in enumerate(named):
+        if fa * span < 2.0:
+            return f"{a} at {fa:.3g} Hz is within two resolutions of 0 Hz"
+        for b, fb in named[:i]:
+            if abs(fa - fb) * span < 2.0:
+                return f"{a} at {fa:.4g} Hz and {b} at {fb:.4g} Hz are within two resolutions ({2.0 / span:.3g} Hz)"
+    return None
+
+
+def line_amplitudes(x: np.ndarray, t: np.ndarray, phases, freqs) -> np.ndarray:
+    """The complex amplitudes X_j of x(t) = c0 + c1 (t - mean t) + sum_j Re(X_j e^{i theta_j(t)}) + e,
+    fitted by least squares weighted with a Hann taper over the window, theta_j the phase of line j
+    (rad, an array over t: k phi for the k-th harmonic, 2 pi f_p t for a probe) and f_j its
+    frequency (Hz). The lines are estimated together, so that none leaks into another however the
+    window ends; the taper keeps what the model leaves out (a sub-synchronous whirl, the lines of
+    other orders) from leaking into them beyond its sidelobes (below 1% three resolutions away,
+    falling as the cube of the distance). It costs white noise a factor sqrt(`TAPER_NOISE_POWER`)
+    in a line's scatter. A line whose frequency is within one resolution 1 / T of an earlier
+    one's, at or below 0, or at or above the Nyquist frequency, gets nan (it cannot be told
+    apart)."""
+    t = np.asarray(t, float)
+    span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    nyquist = 0.5 / float(np.mean(np.diff(t))) if len(t) > 1 else 0.0
+    freqs = [float(f) for f in freqs]
+    keep = []
+    for j, f in enumerate(freqs):
+        if f <= 0.0 or f >= nyquist or any(abs(f - freqs[i]) * span < 1.0 for i in keep):
+            continue
+        keep.append(j)
+    out = np.full(len(freqs), complex(math.nan, math.nan))
+    if not keep:
+        return out
+    tc = t - float(np.mean(t))
+    cols = [np.ones_like(t), tc]
+    for j in keep:
+        w = np.asarray(phases[j], float)
+        cols += [np.cos(w), np.sin(w)]
+    root_w = np.sqrt(0.5 * (1.0 - np.cos(2 * math.pi * (np.arange(len(t)) + 0.5) / len(t))))
+    coef, *_ = np.linalg.lstsq(np.column_stack(cols) * root_w[:, None], np.asarray(x, float) * root_w, rcond=None)
+    for n, j in enumerate(keep):
+        a, b = coef[2 + 2 * n], coef[3 + 2 * n]
+        out[j] = complex(a, -b)
+    return out
+
+
+def _off_lines(f: np.ndarray, df: float, f_rot: float, exclude) -> np.ndarray:
+    """The DFT bins more than 1.5 lines away from every multiple of f_rot and every frequency of
+    `exclude` (Hz)."""
+    order = f / f_rot
+    ok = np.abs(order - np.round(order)) * f_rot > 1.5 * df
+    for g in exclude:
+        ok &= np.abs(f - g) > 1.5 * df
+    return ok
 
 
 @dataclass(frozen=True)
@@ -115,46 +245,49 @@ def harmonic(x: np.ndarray, phi: np.ndarray, k: int) -> complex:
     return complex(2.0 * np.mean(x * np.exp(-1j * k * phi)))
 
 
-def strongest_subsynchronous(x: np.ndarray, h: float, f_rot: float, below: float = SUBSYNC_BELOW) -> tuple[float, float]:
+def strongest_subsynchronous(x: np.ndarray, h: float, f_rot: float, below: float = SUBSYNC_BELOW,
+                             exclude=()) -> tuple[float, float]:
     """(amplitude, frequency in orders) of the largest DFT line of x - mean(x) in 0 < f < below f_rot
-    (rectangular window; amplitude 2 |X_j| / N); (0, nan) when the band holds no bin."""
+    (rectangular window; amplitude 2 |X_j| / N), the bins within 1.5 lines of a frequency of
+    `exclude` (Hz: the probes' lines) left out; (0, nan) when the band holds no bin."""
     X = np.fft.rfft(x - np.mean(x))
     f = np.fft.rfftfreq(len(x), d=h)
-    sel = np.flatnonzero((f > 0) & (f < below * f_rot))
+    df = f[1] - f[0] if len(f) > 1 else math.inf
+    ok = np.ones(len(f), bool)
+    for g in exclude:
+        ok &= np.abs(f - g) > 1.5 * df
+    sel = np.flatnonzero((f > 0) & (f < below * f_rot) & ok)
     if sel.size == 0:
         return 0.0, math.nan
     j = sel[np.argmax(np.abs(X[sel]))]
     return float(2.0 * abs(X[j]) / len(x)), float(f[j] / f_rot)
 
 
-def line_noise(x: np.ndarray, h: float, f_rot: float, above: float = 3.5) -> float:
+def line_noise(x: np.ndarray, h: float, f_rot: float, above: float = 3.5, exclude=()) -> float:
     """The RMS amplitude of one DFT line of the noise: |2 X_j / N|^2 of white noise is exponentially
     distributed, so its mean is the median over ln 2; over the lines f > above f_rot that are not
-    within one line of a multiple of f_rot (nan when there are none)."""
+    within 1.5 lines of a multiple of f_rot or of a frequency of `exclude` (Hz; nan when there are
+    none)."""
     X = np.fft.rfft(x - np.mean(x))
     f = np.fft.rfftfreq(len(x), d=h)
     df = f[1] - f[0] if len(f) > 1 else math.inf
-    order = f / f_rot
-    off_harmonic = np.abs(order - np.round(order)) * f_rot > 1.5 * df
-    sel = (f > above * f_rot) & off_harmonic & (f < f[-1])
+    sel = (f > above * f_rot) & _off_lines(f, df, f_rot, exclude) & (f < f[-1])
     if not np.any(sel):
         return math.nan
     p = (2.0 * np.abs(X[sel]) / len(x)) ** 2
     return float(math.sqrt(np.median(p) / math.log(2)))
 
 
-def band_noise(x: np.ndarray, h: float, f_rot: float, lo: float, hi: float) -> float:
+def band_noise(x: np.ndarray, h: float, f_rot: float, lo: float, hi: float, exclude=()) -> float:
     """The noise per DFT line near a line of interest, as `line_noise` but over the lines
     lo f_rot < f < hi f_rot (orders) that are not within 1.5 lines of a multiple of f_rot: the
     noise the loop leaves around the 1x, 2x, 3x lines and in the sub-synchronous band, which
     through the closed loop is not the white sensor noise above 3.5x (nan when the band holds
-    no such line)."""
+    no such line). The bins within 1.5 lines of a frequency of `exclude` (Hz) are left out too."""
     X = np.fft.rfft(x - np.mean(x))
     f = np.fft.rfftfreq(len(x), d=h)
     df = f[1] - f[0] if len(f) > 1 else math.inf
-    order = f / f_rot
-    off_harmonic = np.abs(order - np.round(order)) * f_rot > 1.5 * df
-    sel = (f > lo * f_rot) & (f < hi * f_rot) & (f > 0) & off_harmonic
+    sel = (f > lo * f_rot) & (f < hi * f_rot) & (f > 0) & _off_lines(f, df, f_rot, exclude)
     if not np.any(sel):
         return math.nan
     p = (2.0 * np.abs(X[sel]) / len(x)) ** 2
@@ -189,7 +322,8 @@ def hold_period(i: np.ndarray) -> int:
     return int(np.bincount(np.diff(changes)).argmax())
 
 
-def parity_residual(y: np.ndarray, i: np.ndarray, valid: np.ndarray | None = None) -> float:
+def parity_residual(y: np.ndarray, i: np.ndarray, valid: np.ndarray | None = None, time: np.ndarray | None = None,
+                    probe_freqs=()) -> float:
     """The controller's parity residual: RMS of the least-squares equation error of
     I*_k - I*_k-1 = sum_{j=0..nb} b_j Y_k-j + c, one model per phase k mod m of an output held m
     samples (`hold_period`; nb = `PARITY_INPUT_PERIODS` m), over the RMS step of Y,
@@ -205,7 +339,10 @@ def parity_residual(y: np.ndarray, i: np.ndarray, valid: np.ndarray | None = Non
     d_k = delta_k / h, read on the line through the last two inputs; a lost sample, which reads
     the previous one again: d_k = -1 with probability p) leaves the residual B(z) e, of mean
     square sigma_d^2 |b|^2 mean(dY^2) (the lags of Y, independent of d, take none of it): the
-    ratio is sigma_d |b|, whether dY is the sensor noise or a smooth motion."""
+    ratio is sigma_d |b|, whether dY is the sensor noise or a smooth motion.
+
+    A probe on the channel (its frequencies `probe_freqs` in Hz, `time` the samples' times) adds a
+    known sine to I*: the sine and cosine of each at t_k are two more columns of the model."""
     y, i = np.asarray(y, float), np.asarray(i, float)
     m = hold_period(i)
     nb = PARITY_INPUT_PERIODS * m
@@ -216,12 +353,13 @@ def parity_residual(y: np.ndarray, i: np.ndarray, valid: np.ndarray | None = Non
     ok = np.ones(n, bool) if valid is None else np.asarray(valid, bool)
     rows = np.arange(nb + 1, n)
     rows = rows[ok[rows] & ok[rows - 1]]
-    if rows.size < 2 * (nb + 2) * m:
+    if rows.size < 2 * (nb + 2 + 2 * len(probe_freqs)) * m:
         return math.nan
     sq, count = 0.0, 0
     for phase in range(m):
         k = rows[rows % m == phase]
-        A = np.column_stack([y[k - j] for j in range(nb + 1)] + [np.ones(k.size)])
+        sines = [g(2 * math.pi * fp * np.asarray(time, float)[k]) for fp in probe_freqs for g in (np.sin, np.cos)]
+        A = np.column_stack([y[k - j] for j in range(nb + 1)] + [np.ones(k.size)] + sines)
         di = i[k] - i[k - 1]
         coef, *_ = np.linalg.lstsq(A, di, rcond=None)
         sq += float(np.sum((di - A @ coef) ** 2))
@@ -258,10 +396,12 @@ def axis_signals(channels: Mapping[str, np.ndarray], axis: str) -> dict[str, np.
     return out
 
 
-def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapping[str, str | None]) -> tuple[dict, Window]:
+def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapping[str, str | None],
+            probes=()) -> tuple[dict, Window]:
     """The features of a steady recording: `time` (s), the channels by FMU variable name
     (`spin.speed` or `spin.angle` needed), `bearings` {radial bearing: its nearest retainer or
-    None}. Returns ({feature name: value}, the window)."""
+    None}, the `probes` (`Probe`) the controller ran during the recording. Returns ({feature name:
+    value}, the window)."""
     time = np.asarray(time, float)
     if "spin.angle" in channels:
         phi_all = np.asarray(channels["spin.angle"], float)
@@ -273,6 +413,9 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
     h = float(np.mean(np.diff(time[sel])))
     f_rot = w.omega / (2 * math.pi)
     half = int(round((w.revolutions // 2) * (w.end - w.start) / w.revolutions))
+    t_win = time[sel]
+    lines = probe_lines(probes, f_rot)
+    exclude = [f for _, f in lines]
     out: dict = {}
     for b, retainer in bearings.items():
         ones = {}
@@ -281,21 +424,24 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
             comp = {}
             for name, x in sig.items():
                 unit, scale = SIGNALS[name]
-                x = x[sel]
+                harmonics = _harmonics(x[sel], phi, t_win, f_rot, lines)
+                x = _without_probe_lines(x[sel], harmonics["probes"], t_win, lines)
                 p = f"{b}.{ax}.{name}"
                 out[f"{p}_mean_{unit}"] = float(np.mean(x)) * scale
                 for k in HARMONICS:
-                    X = harmonic(x, phi, k)
+                    X = harmonics[k]
                     comp[(name, k)] = X
                     out[f"{p}_{k}x_amp_{unit}"] = abs(X) * scale
                     out[f"{p}_{k}x_phase_deg"] = math.degrees(np.angle(X))
-                amp, order = strongest_subsynchronous(x, h, f_rot)
+                amp, order = strongest_subsynchronous(x, h, f_rot, exclude=exclude)
                 out[f"{p}_sub_amp_{unit}"] = amp * scale
                 out[f"{p}_sub_order"] = order
-                out[f"{p}_noise_{unit}"] = line_noise(x, h, f_rot) * scale
+                out[f"{p}_noise_{unit}"] = line_noise(x, h, f_rot, exclude=exclude) * scale
                 for k in HARMONICS:
-                    out[f"{p}_{k}x_noise_{unit}"] = band_noise(x, h, f_rot, k - 0.5, k + 0.5) * scale
-                out[f"{p}_sub_noise_{unit}"] = band_noise(x, h, f_rot, 0.0, SUBSYNC_BELOW) * scale
+                    out[f"{p}_{k}x_noise_{unit}"] = band_noise(x, h, f_rot, k - 0.5, k + 0.5, exclude) * scale
+                out[f"{p}_sub_noise_{unit}"] = band_noise(x, h, f_rot, 0.0, SUBSYNC_BELOW, exclude) * scale
+                for key, v in _probe_features(x, harmonics["probes"], lines, h, f_rot, exclude).items():
+                    out[f"{p}_{key}_{unit}"] = v * scale
                 out[f"{p}_slope_{unit}_s"] = mean_slope(x, h, half) * scale if half > 0 else math.nan
             if ("Ys", 1) in comp and ("I", 1) in comp:
                 Y1, I1 = comp[("Ys", 1)], comp[("I", 1)]
@@ -303,10 +449,17 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
                 out[f"{b}.{ax}.I_Ys_1x_gain"] = abs(ratio)
                 out[f"{b}.{ax}.I_Ys_1x_phase_deg"] = math.degrees(np.angle(ratio))
                 valid = unclamped(channels[f"{b}.{ax}.Icc_plus"][sel], channels[f"{b}.{ax}.Icc_minus"][sel])
-                out[f"{b}.{ax}.I_Ys_residual"] = (parity_residual(sig["Ys"][sel], sig["I"][sel], valid) / abs(ratio)
+                own = [pr.frequency for pr in probes if pr.axis == f"{b}.{ax}"]
+                out[f"{b}.{ax}.I_Ys_residual"] = (parity_residual(sig["Ys"][sel], sig["I"][sel], valid, t_win, own) / abs(ratio)
                                                   if abs(ratio) > 0 else math.nan)
             if ("Ys", 1) in comp:
                 ones[ax] = comp[("Ys", 1)]
+            for side in ("plus", "minus"):
+                coil = channels.get(f"{b}.{ax}.{side}.current")
+                if coil is not None:
+                    xc = np.asarray(coil, float)[sel]
+                    xc = _without_probe_lines(xc, _harmonics(xc, phi, t_win, f_rot, lines)["probes"], t_win, lines)
+                    out[f"{b}.{ax}.Icoil_{side}_mean_A"] = float(np.mean(xc))
         if len(ones) == 2:
             o = orbit_shape(ones["y"], ones["z"])
             out[f"{b}.orbit_major_um"] = o["semi_major"] * 1e6
@@ -318,8 +471,48 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
             if counter is not None or contact is not None:
                 out[f"{b}.touchdown_count"] = float(count_touchdowns(
                     None if counter is None else np.asarray(counter)[sel], None if contact is None else np.asarray(contact)[sel]))
+            if contact is not None:
+                out[f"{b}.contact_share"] = float(np.mean(np.asarray(contact, float)[sel] > 0.5))
     out["speed_rpm"] = w.omega * 30 / math.pi
     return out, w
+
+
+def _harmonics(x: np.ndarray, phi: np.ndarray, t: np.ndarray, f_rot: float, lines) -> dict:
+    """{k: X_k for the harmonics, "probes": the probe lines' amplitudes}: without probes the DFT
+    lines of the whole revolutions (`harmonic`, exact); with probes every line fitted together
+    (`line_amplitudes`), the harmonics on k phi and the probes' lines on 2 pi f t."""
+    if not lines:
+        return {**{k: harmonic(x, phi, k) for k in HARMONICS}, "probes": np.zeros(0, complex)}
+    phases = [k * phi for k in HARMONICS] + [2 * math.pi * f * t for _, f in lines]
+    freqs = [k * f_rot for k in HARMONICS] + [f for _, f in lines]
+    X = line_amplitudes(x, t, phases, freqs)
+    return {**{k: X[n] for n, k in enumerate(HARMONICS)}, "probes": X[len(HARMONICS):]}
+
+
+def _without_probe_lines(x: np.ndarray, X: np.ndarray, t: np.ndarray, lines) -> np.ndarray:
+    """x less its fitted probe lines and sidebands (`line_amplitudes`): the mean, the slope, the
+    sub-synchronous line and the noise of what the probes leave (a sine over a window that is not
+    a whole number of its periods has a mean, and its DFT leaks into every bin)."""
+    out = np.array(x, float)
+    for Xj, (_, f) in zip(X, lines):
+        if np.isfinite(Xj):
+            out -= np.real(Xj * np.exp(2j * math.pi * f * t))
+    return out
+
+
+PROBE_NOISE_BAND = 0.25
+"""The noise around a probe's line is taken over f_p +- this fraction of f_rot."""
+
+
+def _probe_features(x: np.ndarray, X: np.ndarray, lines, h: float, f_rot: float, exclude) -> dict:
+    """Per line of `lines` (`probe_lines`): `<stem>_amp`, its amplitude (nan if it cannot be
+    fitted), and `<stem>_noise`, the noise per line around it (`band_noise` over
+    f +- PROBE_NOISE_BAND f_rot, the line's own neighbourhood); in the signal's SI unit."""
+    out = {}
+    for (stem, f), Xj in zip(lines, X):
+        out[f"{stem}_amp"] = float(abs(Xj))
+        out[f"{stem}_noise"] = band_noise(x, h, f_rot, max(0.0, f / f_rot - PROBE_NOISE_BAND), f / f_rot + PROBE_NOISE_BAND, exclude)
+    return out
 
 
 def nearest_retainers(machine) -> dict[str, str | None]:

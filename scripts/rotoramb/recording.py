@@ -4,7 +4,8 @@ A recording is a table, CSV (`.csv`) or Parquet (`.parquet`), with a `time` colu
 sampled, increasing) and one column per recorded channel, named as the FMU variable:
 `<b>.<ax>.Ys` (sensor signal, m), `<b>.<ax>.Icc_plus` and `<b>.<ax>.Icc_minus` (coil current
 commands, A), `spin.speed` (rad/s) or `spin.angle` (rad, a keyphasor), optionally
-`<retainer>.touchdowns` (a counter) or `<retainer>.contact` (0/1). Any subset of the axes may be
+`<b>.<ax>.plus.current` and `<b>.<ax>.minus.current` (the coil currents the amplifiers measure,
+A), `<retainer>.touchdowns` (a counter) or `<retainer>.contact` (0/1). Any subset of the axes may be
 present; the spin speed (or angle) is needed. The recording is taken at a steady operating point:
 the features are those of its last whole revolutions (`rotoramb.features`).
 
@@ -27,7 +28,7 @@ import numpy as np
 from .features import HARMONICS, MIN_REVOLUTIONS, spin_angle
 
 TIME = "time"
-AXIS_CHANNELS = ("Ys", "Icc_plus", "Icc_minus")
+AXIS_CHANNELS = ("Ys", "Icc_plus", "Icc_minus", "plus.current", "minus.current")
 SPIN_CHANNELS = ("spin.speed", "spin.angle")
 RETAINER_CHANNELS = ("touchdowns", "contact")
 STEADY_SPEED = 0.02
@@ -184,5 +185,5 @@ def recorded_channels(machine, retainers: bool = True) -> list[str]:
     """The channels the campaign records for a machine's recordings."""
     layout = Layout.of(machine)
     axes = [f"{b}.{ax}.{c}" for b in layout.bearings for ax in ("y", "z") for c in AXIS_CHANNELS]
-    return [*axes, "spin.speed", *([f"{r}.touchdowns" for r in layout.retainers] if retainers else [])]
+    return [*axes, "spin.speed", *([f"{r}.{c}" for r in layout.retainers for c in RETAINER_CHANNELS] if retainers else [])]
 

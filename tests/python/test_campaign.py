@@ -36,7 +36,7 @@ from conftest import ROOT, exported
 from rotoramb.campaign import Options, expand, load_spec, run_campaign
 from rotoramb.campaign import tasks
 from rotoramb.campaign.report import FAULT_COLOUR, HEALTHY_COLOUR
-from rotoramb.campaign.spec import Plan
+from rotoramb.campaign.spec import Plan, SpecError
 from rotoramb.campaign.store import Journal
 
 SMALL = ROOT / "examples" / "campaigns" / "test-stand-small.toml"
@@ -95,11 +95,12 @@ def test_branched_campaign_on_two_workers_equals_cases_run_one_by_one(campaign):
     journal = Journal(outcome.out / "journal.jsonl").load()
     cols = signature_columns(table)
     # Two radial AMBs x signatures.analyse's 28 columns (less `amb`), and the measurable features
-    # (rotoramb.features) of the case's recording: 33 per axis (Y_s and I*: mean and its slope,
+    # (rotoramb.features) of the case's recording: 35 per axis (Y_s and I*: mean and its slope,
     # 1x-3x amplitude and phase, sub-synchronous line and order, line noise, the noise around 1x-3x
-    # and in the sub-synchronous band; I*/Y_s gain and phase, the parity residual) on four axes, 5
-    # per bearing (orbit semi-axes, ellipticity, direction, touchdown count) on two.
-    assert len(cols) == 2 * 28 + 4 * 33 + 2 * 5
+    # and in the sub-synchronous band; I*/Y_s gain and phase, the parity residual; the two coils'
+    # mean currents) on four axes, 6 per bearing (orbit semi-axes, ellipticity, direction,
+    # touchdown count, contact share) on two.
+    assert len(cols) == 2 * 28 + 4 * 35 + 2 * 6
     for case in plan.cases:
         row = table.loc[table["case_id"] == case.id].iloc[0]
         if row["status"] != "ok":
@@ -303,7 +304,7 @@ def test_journal_drops_a_line_cut_short_by_a_kill(tmp_path):
     assert len(path.read_text().splitlines()) == 3
 
 
-def test_rsm_spec_branches_the_weakened_element_and_scales_the_gains_of_the_machine_file(tmp_path):
+def test_rsm_spec_runs_the_weakened_element_from_the_start_and_scales_the_gains_of_the_machine_file(tmp_path):
     spec = tmp_path / "rsm.toml"
     spec.write_text(f"""
 name = "rsm-weak"
@@ -327,9 +328,13 @@ severity = [0.5]
     fm = exported("rsm")
     plan = expand(load_spec(spec), (fm.rotor, fm.amb))
     assert [c.params["fault"] for c in plan.cases] == ["healthy", "weakened", "weakened", "gain_change"]
-    assert len(plan.groups) == 1  # all tunable: one healthy run-in for the four cases
-    assert plan.cases[1].inject == {"weak_element.rotational_stiffness": 1e3}
-    assert plan.cases[2].inject == {"weak_element.rotational_stiffness": 1e5}
+    # The weakened element is the rotor's own (`at_start`): each severity its own run-in with the
+    # stiffness as a start value, the gain change branched from the healthy run-in.
+    assert len(plan.groups) == 3
+    assert plan.cases[3].group is plan.cases[0].group
+    for case, k in zip(plan.cases[1:3], (1e3, 1e5)):
+        assert case.inject == {} and case.group.start_values["weak_element.rotational_stiffness"] == k
+        assert case.group is not plan.cases[0].group
     # examples/rsm.toml's [controller] A_pr = 12000 A/m, halved on both axes of AMB2.
     assert plan.cases[3].inject == {"AMB2.y.A_pr": 6000.0, "AMB2.z.A_pr": 6000.0}
     assert plan.cases[0].start_values["spin.initial_speed"] == pytest.approx(3600 * math.pi / 30, rel=1e-15)
@@ -498,3 +503,20 @@ severity = [0.01]
     assert plan.cases[2].inject == {"crack.depth": 0.3, "crack.angle": 0.5, "crack.switching": False, "crack.t_onset": 0.2}
     assert plan.cases[3].inject == {"weak_element.misalignment.angle": 0.01, "weak_element.misalignment.offset": 1e-4,
                                     "weak_element.misalignment.runout": 0.0, "weak_element.misalignment.t_onset": 0.2}
+
+
+def test_probes_whose_lines_meet_in_the_speed_range_are_refused(tmp_path):
+    # At 3000 rpm a 75 Hz probe's sidebands f_rot - f_p and 2 f_rot - f_p are both 25 Hz
+    # (f_p = 1.5 f_rot): they cannot be told apart, so the spec is refused naming the probe and the
+    # two lines; at 135 Hz every line stays apart; an amplitude without its frequency is named.
+    def spec(params: str) -> Path:
+        p = tmp_path / "probe.toml"
+        p.write_text(f'name = "p"\nmachine = "{ROOT / "examples" / "test-stand.toml"}"\n[signature]\nrun_in = 0.2\n'
+                     f'duration = 1.0\nsettle = 0.3\n[signature.parameters]\n{params}\n[operating]\nspeed_rpm = [3000, 3600]\n')
+        return p
+
+    with pytest.raises(SpecError, match=r"lower.z at 75 Hz.*probe1_sb\dm at 2\d.* Hz and probe1_sb\dm at 2\d"):
+        load_spec(spec('"lower.z.probe.amplitude" = 0.1\n"lower.z.probe.frequency" = 75.0'))
+    assert load_spec(spec('"lower.z.probe.amplitude" = 0.1\n"lower.z.probe.frequency" = 135.0')).settings.parameters
+    with pytest.raises(SpecError, match="lower.z.probe.frequency"):
+        load_spec(spec('"lower.z.probe.amplitude" = 0.1'))

@@ -2,7 +2,8 @@
 
 - the database: examples/campaigns/diagnosis-small.toml (the test stand at 3000, 3300, 3600 rpm;
   healthy, imbalance, sensor bias on two axes, a gain change, and of the newer kinds a rub, sensor
-  noise, a lost coil, lost samples, jitter and a sensor drift), 72 cases on a LocalCluster of 2;
+  noise, a lost coil, lost samples, jitter and a sensor drift, with the controller's probe on
+  lower.z), 72 cases on a LocalCluster of 2;
 - the test set: 30 cases the database never saw, each on its own machine variant (a new imbalance
   distribution, support stiffness c_n +-10%, magnet L0 +-5%, sensor T1 +-20%), at a speed off the
   grid by up to 2%, severities between the database's levels, 0.5 um RMS sensor noise through the
@@ -83,7 +84,7 @@ def test_the_blind_noise_goes_through_the_loop(validation):
     quiet = db.table.loc[db.table["kind"] == "healthy", "lower.y.I_noise_A"].max()
     for path in rows.loc[rows["kind"] == "healthy", "recording"]:
         rec = read_recording(path)
-        measured, window = features.extract(rec.time, rec.channels, {"lower": None, "upper": None})
+        measured, window = features.extract(rec.time, rec.channels, {"lower": None, "upper": None}, db.probes)
         expected = 2 * NOISE_RMS * 1e6 / math.sqrt(window.end - window.start)
         for ax in ("lower.y", "lower.z", "upper.y", "upper.z"):
             assert measured[f"{ax}.Ys_noise_um"] == pytest.approx(expected, rel=0.15), (path, ax)
@@ -217,3 +218,30 @@ def test_glr_threshold_is_the_one_degree_chi_square_quantile_with_bonferroni(alp
     from rotoramb.diagnosis import glr_threshold
 
     assert glr_threshold(alpha, hypotheses) == pytest.approx(tabulated, rel=1e-6)
+
+
+def test_a_bistable_axis_is_matched_on_the_recordings_side():
+    # A supply drop on lower.y without load along y: the database's rotor rests at +134 um at one
+    # speed and -134 um at the next. Mirrored onto the recording's side (+), the y means and slopes
+    # of both bearings flip on the case at -134 um and its y coils swap, the z ones and the
+    # harmonics do not; under a
+    # y load, or for a lost coil (one magnet pulls one way), nothing is mirrored.
+    from types import SimpleNamespace
+
+    from rotoramb.diagnosis import Classifier, Feature
+
+    space = [Feature("lower.y.Ys_mean_um", "mean", "Ys", "lower"), Feature("lower.y.I_slope_A_s", "slope", "I", "lower"),
+             Feature("upper.y.Ys_mean_um", "mean", "Ys", "upper"), Feature("lower.z.Ys_mean_um", "mean", "Ys", "lower"),
+             Feature("lower.y.Ys_1x_amp_um", "amp1", "Ys", "lower"), Feature("lower.y.Icoil_plus_mean_A", "mean", "I", "lower"),
+             Feature("lower.y.Icoil_minus_mean_A", "mean", "I", "lower")]
+    X = np.array([[134.0, 0.2, 40.0, 1.0, 0.9, 0.3, 0.7], [-134.0, -0.2, -40.0, 1.0, 0.9, 0.7, 0.3], [0.5, 0.0, 0.1, 0.5, 0.8, 1.0, 1.0]])
+    cases = pd.DataFrame(index=[0, 1])
+    x = np.array([130.0, 0.1, 38.0, 1.0, 0.9, 0.3, 0.7])
+    c = Classifier(SimpleNamespace(loads=["base.acceleration_y"]), None, None)
+    params = {"kind": "supply_drop", "target": "lower.y", "base.acceleration_y": 0.0}
+    got = c._mirrored(X, cases, params, space, x)
+    # The mirrored case's coils swap: its + coil at 0.7 A is the recording's - coil.
+    assert got[1].tolist() == [134.0, 0.2, 40.0, 1.0, 0.9, 0.3, 0.7] and got[0].tolist() == X[0].tolist()
+    assert got[2].tolist() == X[2].tolist() and X[1, 0] == -134.0  # other rows and the input untouched
+    assert c._mirrored(X, cases, {**params, "base.acceleration_y": 5.0}, space, x) is X
+    assert c._mirrored(X, cases, {**params, "kind": "coil_lost"}, space, x) is X

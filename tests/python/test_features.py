@@ -104,6 +104,10 @@ def test_touchdowns_from_a_counter_and_from_a_contact_flag():
     a, _ = F.extract(t, {**chans, "lower_retainer.touchdowns": counter}, {"lower": "lower_retainer"})
     b, _ = F.extract(t, {**chans, "lower_retainer.contact": contact}, {"lower": "lower_retainer"})
     assert a["lower.touchdown_count"] == b["lower.touchdown_count"] == edges
+    # The contact share: the flag's samples in contact over the window's (the window is the whole
+    # recording here: 20 revolutions of 200 samples), only where the flag is recorded.
+    assert len(t) == 4000 and b["lower.contact_share"] == pytest.approx(float(np.sum(contact)) / len(t), abs=1e-15)
+    assert "lower.contact_share" not in a
 
 
 def test_line_noise_of_white_noise():
@@ -349,3 +353,80 @@ def test_parity_residual_of_the_controller_fmu_under_jitter(tmp_path):
             assert j == pytest.approx(parity_expected(b, jitter / mf.T2), rel=0.03)
         else:
             assert j < 1e-9 * float(np.linalg.norm(b))
+
+
+def test_line_amplitudes_separate_close_lines_over_a_window_of_no_whole_periods():
+    """Five lines, two of them 2.5 resolutions apart, a constant and a trend over 0.6789 s: the
+    least squares give back every complex amplitude to rounding; a line within one resolution of
+    an earlier one, and one above the Nyquist frequency, come back nan."""
+    t = 0.123 + H * np.arange(6789)
+    freqs = [50.0, 75.0, 25.0, 175.0, 78.7]
+    X = np.array([2e-6 * np.exp(0.3j), 1e-5 * np.exp(-2.0j), 4e-8 * np.exp(1.1j), 3e-7j, 5e-7])
+    x = 3e-6 + 2e-6 * (t - t.mean()) + sum(np.real(a * np.exp(2j * math.pi * f * t)) for a, f in zip(X, freqs))
+    fit = F.line_amplitudes(x, t, [2 * math.pi * f * t for f in freqs], freqs)
+    assert np.max(np.abs(fit - X)) < 1e-12 * np.max(np.abs(X))
+    near = F.line_amplitudes(x, t, [2 * math.pi * f * t for f in (75.0, 75.5, 6000.0)], (75.0, 75.5, 6000.0))
+    assert np.isfinite(near[0]) and np.isnan(near[1]) and np.isnan(near[2])
+
+
+def test_probes_are_read_from_the_start_values_and_a_missing_frequency_is_named():
+    values = {"upper.z.probe.amplitude": 0.2, "upper.z.probe.frequency": 30.0, "lower.y.probe.amplitude": 0.1,
+              "lower.y.probe.frequency": 75.0, "lower.z.probe.amplitude": 0.0, "crack.x": 0.2}
+    assert F.probes_of(values) == (F.Probe("lower.y", 0.1, 75.0), F.Probe("upper.z", 0.2, 30.0))
+    with pytest.raises(ValueError, match="upper.y.probe.frequency"):
+        F.probes_of({"upper.y.probe.amplitude": 0.1})
+
+
+def test_probe_line_and_sidebands_come_back_and_leave_the_mean_and_the_subsynchronous_line_alone():
+    """Y_s: 1x, a DC offset, a sub-synchronous line on a bin at 0.25x, the probe's response at
+    21.3 Hz (off every bin, 20 times the sub-synchronous line) and its sidebands at 2x -+ 21.3 Hz:
+    the probe line and its two 2x sidebands come back, its 1x sidebands are 0, and the mean, the 1x and the sub-synchronous line are those without the
+    probe (its fitted lines are taken out before the DFT). The sub-synchronous line, which the fit
+    does not model, leaks into the probe's through the Hann taper's sidelobes at 3.5 resolutions,
+    below 1% of its 0.5 um: 1e-3 relative on the probe line, 5e-3 um on the others."""
+    t, speed = timebase()
+    phi = F.spin_angle(t, speed)
+    fp, ap, s_lo, s_hi = 21.3, 10e-6, 0.3e-6, 0.4e-6
+    y = (1e-6 + 5e-6 * np.cos(phi + 0.2) + 0.5e-6 * np.cos(0.25 * phi)
+         + ap * np.sin(2 * math.pi * fp * t) + s_lo * np.cos(2 * math.pi * (2 * F_ROT - fp) * t)
+         + s_hi * np.cos(2 * math.pi * (2 * F_ROT + fp) * t))
+    channels = {"spin.speed": speed, "lower.y.Ys": y}
+    out, _ = F.extract(t, channels, {"lower": None}, (F.Probe("lower.y", 0.1, fp),))
+    assert out["lower.y.Ys_probe1_amp_um"] == pytest.approx(10.0, rel=1e-3)
+    assert out["lower.y.Ys_probe1_sb2m_amp_um"] == pytest.approx(0.3, abs=5e-3)
+    assert out["lower.y.Ys_probe1_sb2p_amp_um"] == pytest.approx(0.4, abs=5e-3)
+    assert max(out["lower.y.Ys_probe1_sb1m_amp_um"], out["lower.y.Ys_probe1_sb1p_amp_um"]) < 5e-3
+    assert out["lower.y.Ys_1x_amp_um"] == pytest.approx(5.0, abs=5e-3)
+    assert out["lower.y.Ys_mean_um"] == pytest.approx(1.0, abs=5e-3)
+    assert out["lower.y.Ys_sub_amp_um"] == pytest.approx(0.5, abs=5e-3)
+    assert out["lower.y.Ys_sub_order"] == pytest.approx(0.25, abs=1e-9)
+
+
+
+def test_coil_current_means_with_the_probe_line_taken_out():
+    # The amplifiers' coil currents: I0 -+ I* with a 0.2 A probe line at 21.3 Hz (off every bin, so
+    # that its mean over the window is not 0) and a 1x line; a lost + coil carries none.
+    t, speed = timebase()
+    phi = F.spin_angle(t, speed)
+    i_star = 0.2 * np.sin(2 * math.pi * 21.3 * t) + 0.05 * np.cos(phi)
+    channels = {"spin.speed": speed, "lower.y.Ys": 1e-6 * np.cos(phi), "lower.y.plus.current": 0.9 - i_star,
+                "lower.y.minus.current": 0.9 + i_star, "lower.z.plus.current": np.zeros_like(t)}
+    out, _ = F.extract(t, channels, {"lower": None}, (F.Probe("lower.y", 0.2, 21.3),))
+    assert abs(float(np.mean(0.2 * np.sin(2 * math.pi * 21.3 * t)))) > 1e-3  # what the fit takes out
+    assert out["lower.y.Icoil_plus_mean_A"] == pytest.approx(0.9, abs=1e-9)
+    assert out["lower.y.Icoil_minus_mean_A"] == pytest.approx(0.9, abs=1e-9)
+    assert out["lower.z.Icoil_plus_mean_A"] == 0.0 and "lower.z.Icoil_minus_mean_A" not in out
+
+
+@pytest.mark.parametrize("gains", GAINS[:2])
+def test_parity_residual_with_a_probe_on_the_channel_is_rounding(gains):
+    """The PID's command with the probe's sine added (one sample late, as the FMU adds it): with
+    the sine's columns in the model the residual is rounding; without them it is not."""
+    rng = np.random.default_rng(4)
+    y = rng.normal(0.0, 1e-6, 20000)
+    t = H * np.arange(len(y))
+    probe = 0.05 * np.sin(2 * math.pi * 75.0 * (t - H))
+    i = 0.1 + pid(y, *gains, H) + probe
+    scale = float(np.linalg.norm(pid_b(*gains, H)))
+    assert F.parity_residual(y, i, None, t, [75.0]) < 1e-9 * scale
+    assert F.parity_residual(y, i) > 1e-3 * scale

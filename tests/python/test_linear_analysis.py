@@ -280,3 +280,35 @@ def test_an_unstable_loop_is_a_result_and_bad_options_are_named(tmp_path):
         assert proc.returncode != 0 and needle in proc.stderr, (option, value, proc.stderr)
     proc = run_analyze(machine, "--set", "upper.z.I0=5")
     assert proc.returncode != 0 and "bearing `upper`" in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize("f_probe", [75.0, 20.0])
+def test_the_controllers_probe_measures_the_linear_sensitivity(f_probe, tmp_path):
+    """The controller FMU's sine generator on the test stand's lower.y (2% of I0, linear regime)
+    through a campaign case at 3300 rpm, its I* line fitted by the features (`Ys`/`I` probe
+    lines, Hann-tapered least squares beside 1x-3x): |I*(f_p)| / amplitude is the ISO 14839-3
+    sensitivity G_s, against the exact discrete-time loop of `analyze` at f_p within 1% (the
+    window starts 0.7 s after the probe, 20 time constants of the loop's slowest mode near
+    these frequencies)."""
+    from rotoramb import features as feats
+    from rotoramb.campaign import tasks
+    from rotoramb.campaign.spec import expand, load_spec
+
+    m = Machine(EXAMPLES["test-stand"])
+    offsets = {f"{b.name}.t0": 0.0 for b in m.radial if b.t0}
+    amplitude = 0.02 * m.radial[0].magnet.I0
+    spec = tmp_path / "probe.toml"
+    params = "\n".join(f'"{k}" = {v}' for k, v in {**offsets, "lower.y.probe.amplitude": amplitude,
+                                                      "lower.y.probe.frequency": f_probe}.items())
+    spec.write_text(f'name = "probe"\nmachine = "{m.path}"\n[signature]\nrun_in = 0.5\nduration = 0.9\nsettle = 0.2\n'
+                    f'[signature.parameters]\n{params}\n[operating]\nspeed_rpm = [3300]\n')
+    fm = exported("test-stand")
+    case = expand(load_spec(spec), (fm.rotor, fm.amb)).cases[0]
+    res = tasks.run_case_from_start(case, (fm.rotor, fm.amb), m.path.read_text(), keep_recording=True)
+    measured = res["signature"]
+    gs_probe = measured["lower.y.I_probe1_amp_A"] / amplitude
+    lin = linear.analyze(m.path, tmp_path / "lin", speeds="3300:3300:1", freqs=f"{f_probe!r},{2 * f_probe!r}", settings=offsets)
+    _, g = lin.sensitivity_of(3300.0, "lower.y")
+    assert gs_probe == pytest.approx(float(g[0]), rel=0.01), (gs_probe, float(g[0]))
+    assert feats.probes_of(case.group.start_values) == (feats.Probe("lower.y", amplitude, f_probe),)
+    print(f"probe {f_probe} Hz: |G_s| measured {gs_probe:.4f}, linear {float(g[0]):.4f}")

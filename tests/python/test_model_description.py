@@ -25,7 +25,7 @@ from conftest import exported
 
 # SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) of every unit name the FMUs may use.
 SI = {
-    "m": {"m": 1}, "s": {"s": 1}, "A": {"A": 1}, "rad": {"rad": 1},
+    "m": {"m": 1}, "s": {"s": 1}, "A": {"A": 1}, "rad": {"rad": 1}, "Hz": {"s": -1},
     "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
     "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2},

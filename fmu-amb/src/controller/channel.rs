@@ -4,7 +4,9 @@
 //! Inputs (held between communication points): the sensor signal Y_s (m, positive towards the "+"
 //! magnet) and an excitation current (A) added to I* (ISO 14839-3 sensitivity measurements).
 //! Both are read at the sampling instants (S_k) and, like the displacement, act on the output from
-//! the next update (one-sample computation delay for everything the controller reads).
+//! the next update (one-sample computation delay for everything the controller reads). The
+//! channel's sine generator ([`Probe`], tunable) adds its current at t_k to the excitation read
+//! at S_k, a lost sample included (the generator is the controller's, not the sensor's).
 //!
 //! Outputs (change only at update instants U_k, held in between):
 //! - `i_cc_plus`  = clamp(I0 - I*, 0, Imax): current command of the "+" magnet (the one on the +
@@ -36,7 +38,7 @@ use super::force_law::MagnetPair;
 use super::pid::pid_update;
 use super::sampler::{Event, Sampler, SamplerState};
 use super::sampling_faults::SamplingFaultState;
-use crate::config::{ChannelConfig, ControlMode, FeedForward, ForceLawGains, PidGains, SamplingFaults};
+use crate::config::{ChannelConfig, ControlMode, FeedForward, ForceLawGains, PidGains, Probe, SamplingFaults};
 
 /// Fixed data of a channel, computed once.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,6 +53,7 @@ pub struct ChannelParams {
     pub f_ff: f64,
     pub initial_pid: PidGains,
     pub initial_law: ForceLawGains,
+    pub initial_probe: Probe,
     pub t_fail: Option<f64>,
     pub gain_change: Option<(f64, PidGains, ForceLawGains)>,
     pub stuck: Option<(f64, Option<f64>)>,
@@ -79,6 +82,7 @@ impl ChannelParams {
             f_ff,
             initial_pid: cfg.pid,
             initial_law: cfg.force_law,
+            initial_probe: cfg.probe,
             t_fail: f.no_force_from,
             gain_change: f.gain_change.map(|g| (g.t_change, g.pid, g.force_law)),
             stuck: f.sensor_stuck.map(|s| (s.t_stuck, s.value)),
@@ -133,6 +137,8 @@ pub struct ChannelState {
     /// Active gains (tunable).
     pub pid: PidGains,
     pub law: ForceLawGains,
+    /// The sine generator (tunable).
+    pub probe: Probe,
     pub gain_change_done: bool,
     pub stuck_captured: bool,
     pub stuck_value: f64,
@@ -181,8 +187,8 @@ impl ChannelState {
             ie.t.to_bits(),
             ie.h.to_bits(),
             b(self.warning_pending),
-            0,
-            0,
+            self.probe.amplitude.to_bits(),
+            self.probe.frequency.to_bits(),
         ];
     }
 
@@ -205,6 +211,7 @@ impl ChannelState {
             sum: f(w[8]),
             pid: PidGains { a_pr: f(w[9]), b_dif: f(w[10]), c_int: f(w[11]) },
             law: ForceLawGains { k_d: f(w[12]), d_d: f(w[13]) },
+            probe: Probe { amplitude: f(w[26]), frequency: f(w[27]) },
             gain_change_done: flag(w[14])?,
             stuck_captured: flag(w[15])?,
             stuck_value: f(w[16]),
@@ -229,6 +236,7 @@ impl ChannelState {
             sum: 0.0,
             pid: p.initial_pid,
             law: p.initial_law,
+            probe: p.initial_probe,
             gain_change_done: false,
             stuck_captured: false,
             stuck_value: 0.0,
@@ -256,6 +264,8 @@ impl ChannelState {
             self.pid.c_int,
             self.law.k_d,
             self.law.d_d,
+            self.probe.amplitude,
+            self.probe.frequency,
             self.stuck_value,
             self.out.y_used,
             self.out.i_star,
@@ -264,6 +274,9 @@ impl ChannelState {
         ];
         if numbers.iter().chain(&inexact).any(|x| !x.is_finite()) {
             return Err("a number of the channel's state is not finite".to_owned());
+        }
+        if let Err(e) = self.probe.validate("probe", p.sampler.t2) {
+            return Err(format!("its sine generator: {e}"));
         }
         let expected = p.sampler.start(t);
         let SamplerState { next_update, next_sample } = self.clock;
@@ -358,9 +371,10 @@ impl Channel {
         let p = &self.params;
         let s = &mut self.state;
         let faults = &mut self.sampling;
+        let excitation = s.excitation + s.probe.current(t_k);
         if faults.is_lost(&p.sampler, t_k) {
             s.y_before_last = s.y_last;
-            s.excitation_last = s.excitation;
+            s.excitation_last = excitation;
             s.samples_taken += 1;
             return;
         }
@@ -387,7 +401,7 @@ impl Channel {
         }
         s.y_before_last = if s.samples_taken == 0 { y } else { s.y_last };
         s.y_last = y;
-        s.excitation_last = s.excitation;
+        s.excitation_last = excitation;
         s.samples_taken += 1;
     }
 

@@ -33,7 +33,7 @@ pub mod sampling_faults;
 pub use channel::{Channel, ChannelOutputs, ChannelParams, ChannelState, InexactSampling};
 pub use force_law::MagnetPair;
 
-use crate::config::{ControllerConfig, ForceLawGains, PidGains};
+use crate::config::{ControllerConfig, ForceLawGains, PidGains, Probe};
 use channel::CHANNEL_STATE_WORDS;
 use sampling_faults::{SamplingFaultState, SAMPLING_STATE_WORDS};
 use crate::config::SamplingFaults;
@@ -152,6 +152,11 @@ impl Controller {
     /// Set the excitation current (A) of channel `i`.
     pub fn set_excitation(&mut self, i: usize, current: f64) {
         self.channels[i].state.excitation = current;
+    }
+
+    /// Replace the sine generator of channel `i` (validated by the caller); from the next sample.
+    pub fn set_probe(&mut self, i: usize, probe: Probe) {
+        self.channels[i].state.probe = probe;
     }
 
     /// Replace the PID gains of channel `i`; used from the next update instant.

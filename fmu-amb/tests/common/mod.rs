@@ -12,6 +12,7 @@ pub fn channel(i0: f64, imax: f64, pid: PidGains) -> ChannelConfig {
         magnet: MagnetConstants { g_m: 1.0, l0: 0.05, s0: 3.0e-4 },
         feed_forward: FeedForward::None,
         faults: ChannelFaults::default(),
+        probe: Probe::OFF,
     }
 }
 

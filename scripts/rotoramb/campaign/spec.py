@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
+import numpy as np
 from fmpy import read_model_description
 
 
@@ -135,7 +136,9 @@ def load_spec(path: str | os.PathLike) -> Spec:
     if not machine.is_file():
         raise SpecError(f"{path}: no machine file {machine}")
     speeds, inputs = _operating(path, raw.get("operating", {}))
-    return Spec(raw["name"], path, machine, _settings(path, raw.get("signature", {})), speeds, inputs,
+    settings = _settings(path, raw.get("signature", {}))
+    _check_probes(path, settings, speeds)
+    return Spec(raw["name"], path, machine, settings, speeds, inputs,
                 _faults(path, raw.get("fault", [])))
 
 
@@ -149,6 +152,32 @@ def _settings(path: Path, sig: Mapping) -> Settings:
     if not 0 <= settings.settle < settings.duration:
         raise SpecError(f"{path}: need 0 <= settle < duration")
     return settings
+
+
+PROBE_SPEED_MARGIN = 0.05
+"""The probes' lines must stay apart over the speed grid widened by this fraction (the diagnosis
+matches recordings up to 5% off the grid)."""
+
+
+def _check_probes(path: Path, settings: Settings, speeds) -> None:
+    """The controller's probes (`features.probes_of` of the start values) with lines that can be
+    told apart at every speed of the grid widened by PROBE_SPEED_MARGIN, over the analysis window
+    (duration - settle), or a SpecError naming the probe settings, the speed and the two lines."""
+    from .. import features as feats
+
+    try:
+        probes = feats.probes_of(settings.parameters)
+    except ValueError as e:
+        raise SpecError(f"{path}: [signature.parameters]: {e}") from None
+    if not probes or not speeds:
+        return
+    span = settings.duration - settings.settle
+    lo, hi = min(speeds) * (1 - PROBE_SPEED_MARGIN), max(speeds) * (1 + PROBE_SPEED_MARGIN)
+    for rpm in np.linspace(lo, hi, 400):
+        clash = feats.probe_line_clash(probes, rpm / 60.0, span)
+        if clash:
+            raise SpecError(f"{path}: [signature.parameters]: the probes ({', '.join(f'{p.axis} at {p.frequency:g} Hz' for p in probes)}) "
+                            f"cannot be analysed at {rpm:.0f} rpm over the {span:g} s window: {clash}; choose other frequencies")
 
 
 def _operating(path: Path, op: Mapping) -> tuple[tuple[float, ...], dict[str, tuple[float, ...]]]:
@@ -244,13 +273,16 @@ class FaultKind:
     """One fault kind of the spec: the FMU values of one target at one severity
     (`values(fault entry, target, severity, variables, t_branch)`), the severity used when the
     entry gives none (None: the entry must give one), whether severities are factors or offsets
-    that scale geometrically (the blind validation draws them log-uniformly), and the severity
-    that is no fault (the diagnosis does not interpolate across it)."""
+    that scale geometrically (the blind validation draws them log-uniformly), the severity
+    that is no fault (the diagnosis does not interpolate across it), and whether the fault is a
+    property of the machine before the run (`at_start`: its values join the run-in's start
+    values, so the case runs its own run-in instead of branching from the healthy one)."""
 
     values: Callable[[Mapping, str | None, float, "_Variables", float], dict]
     default_severity: float | None = None
     geometric: bool = False
     neutral: float | None = None
+    at_start: bool = False
 
 
 def _gain_values(fault: Mapping, target: str | None, sev: float, vars_: "_Variables", _t: float) -> dict:
@@ -351,8 +383,11 @@ FAULT_KINDS: dict[str, FaultKind] = {
     "sensor_bias": FaultKind(lambda f, t, sev, v, tb: {f"{_need(t, 'sensor_bias')}.fault.sensor_bias": float(sev)},
                              geometric=True, neutral=0.0),
     "gain_change": FaultKind(_gain_values, neutral=1.0),
+    # A weakened element is the rotor's own: set before initialisation, so that the rotor FMU
+    # builds its modal basis with it (a stiffness tuned during a run acts only through the
+    # nominal basis, which cannot bend at a hinge; the FMU warns).
     "weakened": FaultKind(lambda f, t, sev, v, tb: {f"{_need(t, 'weakened')}.{f.get('stiffness', 'rotational_stiffness')}":
-                                                    float(sev)}, geometric=True),
+                                                    float(sev)}, geometric=True, at_start=True),
     "axis_failure": FaultKind(_axis_failure_values, default_severity=1.0),
     # The bearing-side faults of the rotor FMU (docs/model.md).
     "coil_lost": FaultKind(_coil_lost_values, default_severity=1.0),
@@ -411,7 +446,8 @@ def expand(spec: Spec, fmus: tuple[Path, Path]) -> Plan:
         base = {"amplifier.averaged": s.amplifier == "averaged", "spin.prescribed": True,
                 "spin.initial_speed": omega, "drive.speed": omega, **dict(s.parameters), **op_inputs}
         for cols, values in variants:
-            fixed = {k: v for k, v in values.items() if vars_.is_fixed(k)}
+            at_start = cols["kind"] in FAULT_KINDS and FAULT_KINDS[cols["kind"]].at_start
+            fixed = {k: v for k, v in values.items() if at_start or vars_.is_fixed(k)}
             inject = {k: v for k, v in values.items() if k not in fixed}
             start = {**base, **fixed}
             gid = digest({**base_key, "start": start})

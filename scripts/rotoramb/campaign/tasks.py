@@ -120,7 +120,7 @@ def _fault_run(pair: Pair, case: Case, m: Machine, keep_trace: bool, keep_record
     res = CosimResult(time=rec.time[:rec.row].copy(), values=rec.values())
     rows, window = analyse(res, m, case.omega, case.settle)
     time, channels = recording(res, m, case.omega, case.settle)
-    measured, _ = feats.extract(time, channels, feats.nearest_retainers(m))
+    measured, _ = feats.extract(time, channels, feats.nearest_retainers(m), feats.probes_of(case.group.start_values))
     measured.pop("speed_rpm")
     out: dict[str, Any] = {"signature": {**flatten(rows), **measured}, "window": window}
     if keep_trace:
