@@ -926,14 +926,6 @@ impl AmbFmu {
                         _ => s.law.d_d,
                     }
                 }
-                Some(ctl) if q.is_probe() => {
-                    let probe = ctl.channel(i).state.probe;
-                    if q == ChanReal::ProbeAmplitude {
-                        probe.amplitude
-                    } else {
-                        probe.frequency
-                    }
-                }
                 _ => get_chan_real(d, i, q),
             },
         })
@@ -1036,7 +1028,8 @@ impl AmbFmu {
 
 impl AmbFmu {
     /// A new sine generator of channel i: into the draft and the running controller (checked
-    /// against T2 there; before initialization, at fmi2ExitInitializationMode).
+    /// against T2 there; before initialization, at fmi2ExitInitializationMode). The two always
+    /// hold the same probe, so the draft answers a read of it.
     fn set_probe(&mut self, i: usize, probe: Probe) -> Result<(), String> {
         if let Some(ctl) = self.state.controller.as_mut() {
             let name = &self.state.draft.channel_names()[i];

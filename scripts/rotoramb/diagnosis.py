@@ -75,11 +75,11 @@ healthy controller's residual is rounding, 1e-13 with noise and up to 1e-5 for a
 database case (the least squares then meet nearly collinear columns); a 5 us jitter at
 T2 = 100 us is about 1 on both machines."""
 RAMP_KINDS = ("sensor_drift",)
+"""The fault kinds whose slope is the fault itself (a drift's rate: its severity, exact)."""
 MIRRORED_KINDS = ("supply_drop", "current_limit", "axis_failure", "sensor_dead")
 """The fault kinds that take an axis's centring force and leave the rest of the machine as it was,
 symmetric in that axis: the supply too low for the bias, the current limit below it, no force, a
 dead sensor (`Classifier._mirrored`). A lost coil is not: the remaining magnet pulls one way."""
-"""The fault kinds whose slope is the fault itself (a drift's rate: its severity, exact)."""
 SLOPE_TRANSIENT = 1.0
 """Of any other fault, the slopes' tolerance is this fraction of their own size (RMS over the
 hypothesis's database cases): after the fault's onset the machine settles towards its new static
@@ -142,9 +142,11 @@ def feature_space(layout: Layout, columns) -> list[Feature]:
             out.append(Feature(f"{p}.Ys_mean_um", "mean", "Ys", b))
             out += [Feature(f"{p}.Ys_{k}x_amp_um", f"amp{k}", "Ys", b) for k in feats.HARMONICS]
             out.append(Feature(f"{p}.Ys_sub_amp_um", "sub", "Ys", b))
-            for n in range(1, MAX_PROBES + 1):
+            n = 1
+            while f"{p}.Ys_probe{n}_amp_um" in have:  # the probes, numbered from 1 (`features.probes_of`)
                 out.append(Feature(f"{p}.Ys_probe{n}_amp_um", "probe", "Ys", b))
                 out += [Feature(f"{p}.Ys_probe{n}_sb{k}{side}_amp_um", "probe_sb", "Ys", b) for k in feats.SIDEBANDS for side in "mp"]
+                n += 1
             out.append(Feature(f"{p}.Ys_noise_um", "noise", "Ys", b))
             out.append(Feature(f"{p}.Ys_slope_um_s", "slope", "Ys", b))
             out.append(Feature(f"{p}.I_mean_A", "mean", "I", b))
@@ -164,8 +166,6 @@ def feature_space(layout: Layout, columns) -> list[Feature]:
     return [f for f in out if f.column in have]
 
 
-MAX_PROBES = 8
-"""The most probes the feature space looks for (`features.probes_of` numbers them from 1)."""
 LOGGED = (*AMPLITUDES, "noise", "gain", "noise_gain", "residual", "touchdowns")
 """The feature kinds held as log10 of a value (`Classifier.template`)."""
 NOISE_GAIN = "I_Ys_noise_gain"
@@ -398,7 +398,8 @@ class Classifier:
         per line of the sub-synchronous band, the nearest to DC; a slope, the difference of the
         two half-windows' means over half the window's `duration` T, by 2 eps / T (white noise
         of variance s^2 over N samples: the difference scatters by 2 s / sqrt(N), which is
-        eps). The 1x response I*/Y_s by the relative noise of the Y_s line, eps / |Y_s,1| with eps the noise above 3.5x (the loop's
+        eps). A line fitted with the Hann taper (`tapered`) by sqrt(`features.TAPER_NOISE_POWER`)
+        times as much. The 1x response I*/Y_s by the relative noise of the Y_s line, eps / |Y_s,1| with eps the noise above 3.5x (the loop's
         noise near 1x is in I* as C makes it of the one in Y_s, so it leaves the ratio), as an
         angle in degrees or in decades. A noise by the estimator's scatter (`NOISE_ESTIMATE`)."""
         axis = f.column.rsplit(".", 1)[0]

@@ -38,8 +38,9 @@ With the controller's sine generators on (`Probe`, the FMU's `<b>.<ax>.probe.amp
 - `<s>_probe<n>_noise_<unit>`, `<s>_probe<n>_sb<k>m_noise_<unit>`, `..._sb<k>p_noise_<unit>`: the
   noise per line around each.
 All lines (1x, 2x, 3x, the probes' and their sidebands) are fitted together by least squares with
-a constant and a trend (`line_amplitudes`), so none leaks into another; the probes' lines are left
-out of the sub-synchronous search and of the noise estimates, and their sines (known: the
+a Hann taper, a constant and a trend (`line_amplitudes`), so none leaks into another; the fitted
+probe lines are taken out of the signal before its mean, slope, sub-synchronous line and noise
+are measured (and their bins left out of the last two), and the probes' sines (known: the
 generator's phase is locked to the time) are columns of the parity model.
 
 Per axis, when the amplifiers' coil currents are recorded (`<b>.<ax>.plus.current`,
@@ -181,14 +182,20 @@ def line_amplitudes(x: np.ndarray, t: np.ndarray, phases, freqs) -> np.ndarray:
     return out
 
 
+def _away_from(f: np.ndarray, df: float, exclude) -> np.ndarray:
+    """The DFT bins (frequencies `f`, spacing `df`) more than 1.5 lines away from every frequency of
+    `exclude` (Hz)."""
+    ok = np.ones(len(f), bool)
+    for g in exclude:
+        ok &= np.abs(f - g) > 1.5 * df
+    return ok
+
+
 def _off_lines(f: np.ndarray, df: float, f_rot: float, exclude) -> np.ndarray:
     """The DFT bins more than 1.5 lines away from every multiple of f_rot and every frequency of
     `exclude` (Hz)."""
     order = f / f_rot
-    ok = np.abs(order - np.round(order)) * f_rot > 1.5 * df
-    for g in exclude:
-        ok &= np.abs(f - g) > 1.5 * df
-    return ok
+    return (np.abs(order - np.round(order)) * f_rot > 1.5 * df) & _away_from(f, df, exclude)
 
 
 @dataclass(frozen=True)
@@ -253,10 +260,7 @@ def strongest_subsynchronous(x: np.ndarray, h: float, f_rot: float, below: float
     X = np.fft.rfft(x - np.mean(x))
     f = np.fft.rfftfreq(len(x), d=h)
     df = f[1] - f[0] if len(f) > 1 else math.inf
-    ok = np.ones(len(f), bool)
-    for g in exclude:
-        ok &= np.abs(f - g) > 1.5 * df
-    sel = np.flatnonzero((f > 0) & (f < below * f_rot) & ok)
+    sel = np.flatnonzero((f > 0) & (f < below * f_rot) & _away_from(f, df, exclude))
     if sel.size == 0:
         return 0.0, math.nan
     j = sel[np.argmax(np.abs(X[sel]))]

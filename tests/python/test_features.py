@@ -430,3 +430,19 @@ def test_parity_residual_with_a_probe_on_the_channel_is_rounding(gains):
     scale = float(np.linalg.norm(pid_b(*gains, H)))
     assert F.parity_residual(y, i, None, t, [75.0]) < 1e-9 * scale
     assert F.parity_residual(y, i) > 1e-3 * scale
+
+
+def test_the_hann_tapered_fit_scatters_by_the_taper_noise_power_over_white_noise():
+    # TAPER_NOISE_POWER against the weights themselves, N sum w^2 / (sum w)^2 (3/2 for the Hann
+    # window), and against the scatter of a fitted line over white noise of RMS s: each of its
+    # cosine and sine coefficients has the variance 2 s^2 / N x TAPER_NOISE_POWER (the
+    # rectangular window's 2 s^2 / N times the taper's). 400 draws, two coefficients each: the
+    # variance estimate scatters by sqrt(2 / 800) = 5%, allowed 15%.
+    n = 4000
+    w = 0.5 * (1.0 - np.cos(2 * math.pi * (np.arange(n) + 0.5) / n))
+    assert n * np.sum(w ** 2) / np.sum(w) ** 2 == pytest.approx(F.TAPER_NOISE_POWER, rel=1e-9)
+    t = H * np.arange(n)
+    rng = np.random.default_rng(11)
+    fits = np.array([F.line_amplitudes(rng.normal(0.0, 1.0, n), t, [2 * math.pi * 137.3 * t], [137.3])[0] for _ in range(400)])
+    variance = np.mean(np.concatenate([fits.real, fits.imag]) ** 2)
+    assert variance == pytest.approx(2.0 / n * F.TAPER_NOISE_POWER, rel=0.15)

@@ -31,6 +31,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 from fmpy import read_model_description
 
+from .. import features as feats
+
 
 
 class SpecError(ValueError):
@@ -163,8 +165,6 @@ def _check_probes(path: Path, settings: Settings, speeds) -> None:
     """The controller's probes (`features.probes_of` of the start values) with lines that can be
     told apart at every speed of the grid widened by PROBE_SPEED_MARGIN, over the analysis window
     (duration - settle), or a SpecError naming the probe settings, the speed and the two lines."""
-    from .. import features as feats
-
     try:
         probes = feats.probes_of(settings.parameters)
     except ValueError as e:
