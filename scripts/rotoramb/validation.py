@@ -44,6 +44,7 @@ import numpy as np
 
 from . import fmus as fmu_build
 from .campaign import tasks
+from .campaign.pair import discard
 from .campaign.spec import FAULT_KINDS, Spec, expand, load_spec
 from .scenarios.common import quantity
 
@@ -234,6 +235,7 @@ def run_test_case(db_spec: str, index: int, seed: int, out: str, healthy_share: 
             res = tasks.run_case_from_start(case, (fm.rotor, fm.amb), machine.read_text(), keep_recording=True)
         except Exception as e:  # noqa: BLE001 - a failed run is the case's outcome
             res = {"error": f"{type(e).__name__}: {e}"}
+        discard((fm.rotor, fm.amb))  # this case's own FMUs: no other case uses them
     p = case.params
     truth = {"index": index, "machine": spec.name, "recording": str(path), "fault": p["fault"], "kind": p["kind"],
              "target": p["target"], "severity": p["severity"], "speed_rpm": speed, **{f"load:{k}": v for k, v in inputs.items()},

@@ -520,3 +520,57 @@ def test_probes_whose_lines_meet_in_the_speed_range_are_refused(tmp_path):
     assert load_spec(spec('"lower.z.probe.amplitude" = 0.1\n"lower.z.probe.frequency" = 135.0')).settings.parameters
     with pytest.raises(SpecError, match="lower.z.probe.frequency"):
         load_spec(spec('"lower.z.probe.amplitude" = 0.1'))
+
+
+def test_unpacked_fmus_are_removed_by_discard_at_exit_and_after_a_killed_process(tmp_path):
+    """The FMUs a process unpacks live in a folder of its own: `discard` removes one, a worker
+    process's exit removes all (multiprocessing skips atexit), and a process killed with SIGKILL
+    leaves a folder that the next process to unpack sweeps."""
+    fm = exported("test-stand")
+    code = f"""
+import os, sys
+sys.path.insert(0, {str(ROOT / 'scripts')!r})
+from rotoramb.campaign import pair
+fmus = ({str(fm.rotor)!r}, {str(fm.amb)!r})
+with pair.Pair(fmus, 1e-4):
+    pass
+root = pair.UNPACKED.root()
+print(root, flush=True)
+assert len(os.listdir(root)) == 2, os.listdir(root)
+pair.discard(fmus[:1])
+assert len(os.listdir(root)) == 1, os.listdir(root)
+if sys.argv[1] == "kill":
+    os.kill(os.getpid(), 9)
+"""
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", code, "exit"], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert not Path(done.stdout.strip()).exists()
+
+    killed = subprocess.run([sys.executable, "-c", code, "kill"], env=env, capture_output=True, text=True)
+    assert killed.returncode == -signal.SIGKILL, killed.stderr
+    left = Path(killed.stdout.strip())
+    assert left.is_dir() and left.parent == tmp_path
+
+    worker = f"""
+import multiprocessing, sys
+sys.path.insert(0, {str(ROOT / 'scripts')!r})
+from rotoramb.campaign import pair
+
+def child(q):
+    pair.unpack({str(fm.amb)!r}, "amb")
+    q.put(pair.UNPACKED.root())
+
+if __name__ == "__main__":
+    q = multiprocessing.get_context("spawn").Queue()
+    p = multiprocessing.get_context("spawn").Process(target=child, args=(q,))
+    p.start(); root = q.get(); p.join()
+    print(root)
+"""
+    script = tmp_path / "worker.py"
+    script.write_text(worker)
+    spawned = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True)
+    assert spawned.returncode == 0, spawned.stderr
+    assert not Path(spawned.stdout.strip()).exists(), "a worker process's folder outlived it"
+    assert not left.exists(), "the killed process's folder was not swept"
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith("rotoramb-fmus-")] == []

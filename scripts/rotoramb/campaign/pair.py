@@ -15,6 +15,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import io
+import multiprocessing.util
 import os
 import shutil
 import tempfile
@@ -30,10 +31,6 @@ from ..cosim import set_values
 
 LOG_CATEGORIES = ["logStatusDiscard", "logStatusError"]
 
-_EXTRACTED: dict[str, str] = {}
-"""Per process: FMU key -> its unpacked folder."""
-
-
 @dataclass(frozen=True)
 class PairState:
     """Both FMU states at communication point `k` (time k h), as fmi2SerializeFMUstate bytes."""
@@ -43,27 +40,89 @@ class PairState:
     amb: bytes
 
 
-def unpack(fmu: str | os.PathLike | bytes, key: str) -> str:
-    """The unpacked folder of an FMU given as a path or as its bytes: one folder per `key` under
-    the temporary directory, shared by the processes of the machine and unpacked once (into a
-    fresh folder renamed into place, so a reader never sees half of it)."""
-    folder = _EXTRACTED.get(key)
-    if folder is not None and os.path.isdir(folder):
-        return folder
-    root = os.path.join(tempfile.gettempdir(), "rotoramb-campaign-fmus")
-    folder = os.path.join(root, hashlib.sha256(key.encode()).hexdigest()[:20])
-    if not os.path.isfile(os.path.join(folder, "modelDescription.xml")):
-        os.makedirs(root, exist_ok=True)
-        fresh = tempfile.mkdtemp(prefix=".unpacking-", dir=root)
+class Unpacked:
+    """The FMUs this process has unpacked, one folder per key, in a temporary folder of the
+    process's own (`rotoramb-fmus-<pid>-...` under the system's temporary directory).
+
+    A key's folder is unpacked once and reused by every pair of the process (a campaign worker
+    runs many cases of the same FMUs); `discard` removes it when its FMU will not be used again.
+    The whole folder goes when the process exits (also a multiprocessing or Dask worker, whose
+    exit skips `atexit`); the folders of processes that died without exiting are swept when the
+    next process creates its own."""
+
+    PREFIX = "rotoramb-fmus-"
+
+    def __init__(self) -> None:
+        self._root: str | None = None
+        self._folders: dict[str, str] = {}
+
+    def folder(self, fmu: str | os.PathLike | bytes, key: str) -> str:
+        """The unpacked folder of an FMU given as a path or as its bytes."""
+        folder = self._folders.get(key)
+        if folder is not None and os.path.isdir(folder):
+            return folder
+        folder = os.path.join(self.root(), hashlib.sha256(key.encode()).hexdigest()[:20])
+        shutil.rmtree(folder, ignore_errors=True)
         source = io.BytesIO(fmu) if isinstance(fmu, bytes) else os.fspath(fmu)
         with zipfile.ZipFile(source) as z:
-            z.extractall(fresh)
-        try:
-            os.rename(fresh, folder)
-        except OSError:  # another process was first
-            shutil.rmtree(fresh, ignore_errors=True)
-    _EXTRACTED[key] = folder
-    return folder
+            z.extractall(folder)
+        self._folders[key] = folder
+        return folder
+
+    def discard(self, key: str) -> None:
+        """Removes the key's folder (a shared library still loaded from it stays usable on POSIX;
+        on Windows the folder goes at the process's exit)."""
+        folder = self._folders.pop(key, None)
+        if folder is not None:
+            shutil.rmtree(folder, ignore_errors=True)
+
+    def root(self) -> str:
+        if self._root is None or not os.path.isdir(self._root):
+            _sweep_dead(tempfile.gettempdir(), self.PREFIX)
+            self._root = tempfile.mkdtemp(prefix=f"{self.PREFIX}{os.getpid()}-")
+            self._folders.clear()
+            multiprocessing.util.Finalize(None, shutil.rmtree, args=(self._root,),
+                                          kwargs={"ignore_errors": True}, exitpriority=0)
+        return self._root
+
+
+def _sweep_dead(parent: str, prefix: str) -> None:
+    """Removes the folders `<prefix><pid>-*` in `parent` whose process no longer runs."""
+    try:
+        names = os.listdir(parent)
+    except OSError:
+        return
+    for name in names:
+        pid = name[len(prefix):].split("-", 1)[0] if name.startswith(prefix) else ""
+        if pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(os.path.join(parent, name), ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid() or os.name == "nt":  # Windows' os.kill would end the process
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # it runs, under another user (or this platform cannot say: keep it)
+        return True
+    return True
+
+
+UNPACKED = Unpacked()
+"""This process's unpacked FMUs."""
+
+
+def unpack(fmu: str | os.PathLike | bytes, key: str) -> str:
+    """The unpacked folder of an FMU given as a path or as its bytes (see `Unpacked`)."""
+    return UNPACKED.folder(fmu, key)
+
+
+def discard(fmus: Sequence) -> None:
+    """Removes the unpacked folders of FMUs (paths or (bytes, key)) this process will not use again."""
+    for f in fmus:
+        UNPACKED.discard(_source(f)[1])
 
 
 class _Unit:
