@@ -331,7 +331,7 @@ class Classifier:
         return max(1.0, math.ceil(feats.SUBSYNC_BELOW * revolutions) - 1.0) if f.kind == "sub" else 1.0
 
     def tapered(self, f: Feature) -> bool:
-        """Whether the feature's lines are fitted with the Hann taper (`features.line_amplitudes`):
+        """Whether the feature's lines are fitted with the Hann taper (`features.LineFit`):
         the probes' lines, and the harmonics of a database run with probes."""
         return f.kind in ("probe", "probe_sb") or (bool(self.db.probes) and f.kind in ("amp1", "amp2", "amp3"))
 

@@ -38,7 +38,7 @@ With the controller's sine generators on (`Probe`, the FMU's `<b>.<ax>.probe.amp
 - `<s>_probe<n>_noise_<unit>`, `<s>_probe<n>_sb<k>m_noise_<unit>`, `..._sb<k>p_noise_<unit>`: the
   noise per line around each.
 All lines (1x, 2x, 3x, the probes' and their sidebands) are fitted together by least squares with
-a Hann taper, a constant and a trend (`line_amplitudes`), so none leaks into another; the fitted
+a Hann taper, a constant and a trend (`LineFit`, built once per window), so none leaks into another; the fitted
 probe lines are taken out of the signal before its mean, slope, sub-synchronous line and noise
 are measured (and their bins left out of the last two), and the probes' sines (known: the
 generator's phase is locked to the time) are columns of the parity model.
@@ -111,7 +111,7 @@ def probes_of(parameters: Mapping[str, float]) -> tuple[Probe, ...]:
 
 
 TAPER_NOISE_POWER = 1.5
-"""The variance of a line fitted with the Hann taper (`line_amplitudes`) over white noise, relative
+"""The variance of a line fitted with the Hann taper (`LineFit`) over white noise, relative
 to the rectangular window's: N sum w^2 / (sum w)^2 = 3/2."""
 SIDEBANDS = (1, 2)
 """The orders k of the probes' sidebands k f_rot +- f_p."""
@@ -134,7 +134,7 @@ def probe_line_clash(probes, f_rot: float, span: float) -> str | None:
     """Why the lines of `probes` cannot all be told apart over a window of `span` s at the
     rotation frequency f_rot (Hz): two of the fitted lines (the 1x-3x harmonics, the probes' lines
     and sidebands, `probe_lines`) closer than two resolutions 2 / span, or one at 0 Hz; None when
-    they can. (`line_amplitudes` gives nan for a line within one resolution of another, and a
+    they can. (`LineFit` gives nan for a line within one resolution of another, and a
     database feature that is nan at one speed leaves the diagnosis.)"""
     named = [(f"{k}x", k * f_rot) for k in HARMONICS] + list(probe_lines(probes, f_rot))
     for i, (a, fa) in enumerate(named):
@@ -146,40 +146,68 @@ def probe_line_clash(probes, f_rot: float, span: float) -> str | None:
     return None
 
 
-def line_amplitudes(x: np.ndarray, t: np.ndarray, phases, freqs) -> np.ndarray:
-    """The complex amplitudes X_j of x(t) = c0 + c1 (t - mean t) + sum_j Re(X_j e^{i theta_j(t)}) + e,
-    fitted by least squares weighted with a Hann taper over the window, theta_j the phase of line j
-    (rad, an array over t: k phi for the k-th harmonic, 2 pi f_p t for a probe) and f_j its
-    frequency (Hz). The lines are estimated together, so that none leaks into another however the
-    window ends; the taper keeps what the model leaves out (a sub-synchronous whirl, the lines of
-    other orders) from leaking into them beyond its sidelobes (below 1% three resolutions away,
-    falling as the cube of the distance). It costs white noise a factor sqrt(`TAPER_NOISE_POWER`)
-    in a line's scatter. A line whose frequency is within one resolution 1 / T of an earlier
-    one's, at or below 0, or at or above the Nyquist frequency, gets nan (it cannot be told
-    apart)."""
-    t = np.asarray(t, float)
-    span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
-    nyquist = 0.5 / float(np.mean(np.diff(t))) if len(t) > 1 else 0.0
-    freqs = [float(f) for f in freqs]
-    keep = []
-    for j, f in enumerate(freqs):
-        if f <= 0.0 or f >= nyquist or any(abs(f - freqs[i]) * span < 1.0 for i in keep):
-            continue
-        keep.append(j)
-    out = np.full(len(freqs), complex(math.nan, math.nan))
-    if not keep:
+class LineFit:
+    """The least-squares fit of lines of known phase in a window, its pseudo-inverse computed once
+    and applied to every channel of the recording (they share the time base and the lines).
+
+    The model is x(t) = c0 + c1 (t - mean t) + sum_j Re(X_j e^{i theta_j(t)}) + e, weighted with a
+    Hann taper over the window; theta_j is the phase of line j (rad, an array over t: k phi for the
+    k-th harmonic, 2 pi f_p t for a probe) and f_j its frequency (Hz). The lines are estimated
+    together, so that none leaks into another however the window ends; the taper keeps what the
+    model leaves out (a sub-synchronous whirl, the lines of other orders) from leaking into them
+    beyond its sidelobes (below 1% three resolutions away, falling as the cube of the distance).
+    It costs white noise a factor sqrt(`TAPER_NOISE_POWER`) in a line's scatter. A line whose
+    frequency is within one resolution 1 / T of an earlier one's, at or below 0, or at or above the
+    Nyquist frequency, gets nan (it cannot be told apart)."""
+
+    def __init__(self, t: np.ndarray, phases, freqs):
+        t = np.asarray(t, float)
+        span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+        nyquist = 0.5 / float(np.mean(np.diff(t))) if len(t) > 1 else 0.0
+        freqs = [float(f) for f in freqs]
+        self.keep: list[int] = []
+        for j, f in enumerate(freqs):
+            if f <= 0.0 or f >= nyquist or any(abs(f - freqs[i]) * span < 1.0 for i in self.keep):
+                continue
+            self.keep.append(j)
+        self.n_lines = len(freqs)
+        self.root_w = np.sqrt(0.5 * (1.0 - np.cos(2 * math.pi * (np.arange(len(t)) + 0.5) / len(t))))
+        self.design = None
+        """N x (2 + 2 n_kept): the constant, the trend, and cos theta_j, sin theta_j per kept line."""
+        self.solve = None
+        """(2 + 2 n_kept) x N: the weighted design's pseudo-inverse times the taper's root, so that
+        the coefficients are `solve @ x`."""
+        if self.keep:
+            tc = t - float(np.mean(t))
+            cols = [np.ones_like(t), tc]
+            for j in self.keep:
+                w = np.asarray(phases[j], float)
+                cols += [np.cos(w), np.sin(w)]
+            self.design = np.column_stack(cols)
+            self.solve = np.linalg.pinv(self.design * self.root_w[:, None]) * self.root_w
+
+    def amplitudes(self, x: np.ndarray) -> np.ndarray:
+        """The complex amplitudes X_j of the lines in x (length N), nan for the lines not kept."""
+        out = np.full(self.n_lines, complex(math.nan, math.nan))
+        if self.solve is not None:
+            coef = self.solve @ np.asarray(x, float)
+            out[self.keep] = coef[2::2] - 1j * coef[3::2]
         return out
-    tc = t - float(np.mean(t))
-    cols = [np.ones_like(t), tc]
-    for j in keep:
-        w = np.asarray(phases[j], float)
-        cols += [np.cos(w), np.sin(w)]
-    root_w = np.sqrt(0.5 * (1.0 - np.cos(2 * math.pi * (np.arange(len(t)) + 0.5) / len(t))))
-    coef, *_ = np.linalg.lstsq(np.column_stack(cols) * root_w[:, None], np.asarray(x, float) * root_w, rcond=None)
-    for n, j in enumerate(keep):
-        a, b = coef[2 + 2 * n], coef[3 + 2 * n]
-        out[j] = complex(a, -b)
-    return out
+
+    def without_lines(self, x: np.ndarray, first: int) -> np.ndarray:
+        """x less its fitted lines j >= `first` (those kept), Re(X_j e^{i theta_j})."""
+        x = np.array(x, float)
+        if self.solve is None:
+            return x
+        cols = [2 + 2 * n + c for n, j in enumerate(self.keep) if j >= first for c in (0, 1)]
+        if cols:
+            x -= self.design[:, cols] @ (self.solve[cols] @ x)
+        return x
+
+
+def line_amplitudes(x: np.ndarray, t: np.ndarray, phases, freqs) -> np.ndarray:
+    """The complex amplitudes of the lines in one signal x(t) (`LineFit`)."""
+    return LineFit(t, phases, freqs).amplitudes(x)
 
 
 def _away_from(f: np.ndarray, df: float, exclude) -> np.ndarray:
@@ -420,6 +448,7 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
     t_win = time[sel]
     lines = probe_lines(probes, f_rot)
     exclude = [f for _, f in lines]
+    fit = _line_fit(phi, t_win, f_rot, lines)
     out: dict = {}
     for b, retainer in bearings.items():
         ones = {}
@@ -428,8 +457,8 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
             comp = {}
             for name, x in sig.items():
                 unit, scale = SIGNALS[name]
-                harmonics = _harmonics(x[sel], phi, t_win, f_rot, lines)
-                x = _without_probe_lines(x[sel], harmonics["probes"], t_win, lines)
+                harmonics = _harmonics(x[sel], phi, fit)
+                x = _without_probe_lines(x[sel], fit)
                 p = f"{b}.{ax}.{name}"
                 out[f"{p}_mean_{unit}"] = float(np.mean(x)) * scale
                 for k in HARMONICS:
@@ -462,7 +491,7 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
                 coil = channels.get(f"{b}.{ax}.{side}.current")
                 if coil is not None:
                     xc = np.asarray(coil, float)[sel]
-                    xc = _without_probe_lines(xc, _harmonics(xc, phi, t_win, f_rot, lines)["probes"], t_win, lines)
+                    xc = _without_probe_lines(xc, fit)
                     out[f"{b}.{ax}.Icoil_{side}_mean_A"] = float(np.mean(xc))
         if len(ones) == 2:
             o = orbit_shape(ones["y"], ones["z"])
@@ -481,27 +510,31 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
     return out, w
 
 
-def _harmonics(x: np.ndarray, phi: np.ndarray, t: np.ndarray, f_rot: float, lines) -> dict:
-    """{k: X_k for the harmonics, "probes": the probe lines' amplitudes}: without probes the DFT
-    lines of the whole revolutions (`harmonic`, exact); with probes every line fitted together
-    (`line_amplitudes`), the harmonics on k phi and the probes' lines on 2 pi f t."""
-    if not lines:
+def _harmonics(x: np.ndarray, phi: np.ndarray, fit: "LineFit | None") -> dict:
+    """{k: X_k for the harmonics, "probes": the probe lines' amplitudes}: without probes (`fit`
+    None) the DFT lines of the whole revolutions (`harmonic`, exact); with probes every line fitted
+    together by `fit` (`_line_fit`)."""
+    if fit is None:
         return {**{k: harmonic(x, phi, k) for k in HARMONICS}, "probes": np.zeros(0, complex)}
-    phases = [k * phi for k in HARMONICS] + [2 * math.pi * f * t for _, f in lines]
-    freqs = [k * f_rot for k in HARMONICS] + [f for _, f in lines]
-    X = line_amplitudes(x, t, phases, freqs)
+    X = fit.amplitudes(x)
     return {**{k: X[n] for n, k in enumerate(HARMONICS)}, "probes": X[len(HARMONICS):]}
 
 
-def _without_probe_lines(x: np.ndarray, X: np.ndarray, t: np.ndarray, lines) -> np.ndarray:
-    """x less its fitted probe lines and sidebands (`line_amplitudes`): the mean, the slope, the
-    sub-synchronous line and the noise of what the probes leave (a sine over a window that is not
-    a whole number of its periods has a mean, and its DFT leaks into every bin)."""
-    out = np.array(x, float)
-    for Xj, (_, f) in zip(X, lines):
-        if np.isfinite(Xj):
-            out -= np.real(Xj * np.exp(2j * math.pi * f * t))
-    return out
+def _line_fit(phi: np.ndarray, t: np.ndarray, f_rot: float, lines) -> "LineFit | None":
+    """The window's fit of the harmonics (on k phi) and the probes' lines (on 2 pi f t), None
+    without probes."""
+    if not lines:
+        return None
+    phases = [k * phi for k in HARMONICS] + [2 * math.pi * f * t for _, f in lines]
+    freqs = [k * f_rot for k in HARMONICS] + [f for _, f in lines]
+    return LineFit(t, phases, freqs)
+
+
+def _without_probe_lines(x: np.ndarray, fit: "LineFit | None") -> np.ndarray:
+    """x less its fitted probe lines and sidebands: the mean, the slope, the sub-synchronous line
+    and the noise of what the probes leave (a sine over a window that is not a whole number of its
+    periods has a mean, and its DFT leaks into every bin)."""
+    return np.array(x, float) if fit is None else fit.without_lines(x, len(HARMONICS))
 
 
 PROBE_NOISE_BAND = 0.25
