@@ -219,13 +219,6 @@ def _away_from(f: np.ndarray, df: float, exclude) -> np.ndarray:
     return ok
 
 
-def _off_lines(f: np.ndarray, df: float, f_rot: float, exclude) -> np.ndarray:
-    """The DFT bins more than 1.5 lines away from every multiple of f_rot and every frequency of
-    `exclude` (Hz)."""
-    order = f / f_rot
-    return (np.abs(order - np.round(order)) * f_rot > 1.5 * df) & _away_from(f, df, exclude)
-
-
 @dataclass(frozen=True)
 class Window:
     """Samples [start, end) of the recording: `revolutions` whole revolutions at mean speed
@@ -280,19 +273,53 @@ def harmonic(x: np.ndarray, phi: np.ndarray, k: int) -> complex:
     return complex(2.0 * np.mean(x * np.exp(-1j * k * phi)))
 
 
+class Spectrum:
+    """The DFT of x - mean(x) over the window (rectangular), its frequencies, and which bins are
+    away from the probes' lines (`exclude`, Hz) and off the multiples of f_rot: computed once per
+    signal, read by the sub-synchronous search and each noise estimate."""
+
+    def __init__(self, x: np.ndarray, h: float, f_rot: float, exclude=()):
+        x = np.asarray(x, float)
+        self.n = len(x)
+        self.X = np.fft.rfft(x - np.mean(x))
+        self.f = np.fft.rfftfreq(self.n, d=h)
+        self.df = self.f[1] - self.f[0] if len(self.f) > 1 else math.inf
+        self.f_rot = f_rot
+        self.away = _away_from(self.f, self.df, exclude)
+        order = self.f / f_rot
+        self.off_lines = (np.abs(order - np.round(order)) * f_rot > 1.5 * self.df) & self.away
+
+    def strongest_subsynchronous(self, below: float = SUBSYNC_BELOW) -> tuple[float, float]:
+        """See `strongest_subsynchronous`."""
+        sel = np.flatnonzero((self.f > 0) & (self.f < below * self.f_rot) & self.away)
+        if sel.size == 0:
+            return 0.0, math.nan
+        j = sel[np.argmax(np.abs(self.X[sel]))]
+        return float(2.0 * abs(self.X[j]) / self.n), float(self.f[j] / self.f_rot)
+
+    def line_noise(self, above: float = 3.5) -> float:
+        """See `line_noise`."""
+        return self._median_line((self.f > above * self.f_rot) & self.off_lines & (self.f < self.f[-1]))
+
+    def band_noise(self, lo: float, hi: float) -> float:
+        """See `band_noise`."""
+        return self._median_line((self.f > lo * self.f_rot) & (self.f < hi * self.f_rot) & (self.f > 0) & self.off_lines)
+
+    def _median_line(self, sel: np.ndarray) -> float:
+        """The RMS amplitude of one line of white noise from the bins `sel`: |2 X_j / N|^2 is
+        exponentially distributed, so its mean is the median over ln 2 (nan without bins)."""
+        if not np.any(sel):
+            return math.nan
+        p = (2.0 * np.abs(self.X[sel]) / self.n) ** 2
+        return float(math.sqrt(np.median(p) / math.log(2)))
+
+
 def strongest_subsynchronous(x: np.ndarray, h: float, f_rot: float, below: float = SUBSYNC_BELOW,
                              exclude=()) -> tuple[float, float]:
     """(amplitude, frequency in orders) of the largest DFT line of x - mean(x) in 0 < f < below f_rot
     (rectangular window; amplitude 2 |X_j| / N), the bins within 1.5 lines of a frequency of
     `exclude` (Hz: the probes' lines) left out; (0, nan) when the band holds no bin."""
-    X = np.fft.rfft(x - np.mean(x))
-    f = np.fft.rfftfreq(len(x), d=h)
-    df = f[1] - f[0] if len(f) > 1 else math.inf
-    sel = np.flatnonzero((f > 0) & (f < below * f_rot) & _away_from(f, df, exclude))
-    if sel.size == 0:
-        return 0.0, math.nan
-    j = sel[np.argmax(np.abs(X[sel]))]
-    return float(2.0 * abs(X[j]) / len(x)), float(f[j] / f_rot)
+    return Spectrum(x, h, f_rot, exclude).strongest_subsynchronous(below)
 
 
 def line_noise(x: np.ndarray, h: float, f_rot: float, above: float = 3.5, exclude=()) -> float:
@@ -300,14 +327,7 @@ def line_noise(x: np.ndarray, h: float, f_rot: float, above: float = 3.5, exclud
     distributed, so its mean is the median over ln 2; over the lines f > above f_rot that are not
     within 1.5 lines of a multiple of f_rot or of a frequency of `exclude` (Hz; nan when there are
     none)."""
-    X = np.fft.rfft(x - np.mean(x))
-    f = np.fft.rfftfreq(len(x), d=h)
-    df = f[1] - f[0] if len(f) > 1 else math.inf
-    sel = (f > above * f_rot) & _off_lines(f, df, f_rot, exclude) & (f < f[-1])
-    if not np.any(sel):
-        return math.nan
-    p = (2.0 * np.abs(X[sel]) / len(x)) ** 2
-    return float(math.sqrt(np.median(p) / math.log(2)))
+    return Spectrum(x, h, f_rot, exclude).line_noise(above)
 
 
 def band_noise(x: np.ndarray, h: float, f_rot: float, lo: float, hi: float, exclude=()) -> float:
@@ -316,14 +336,7 @@ def band_noise(x: np.ndarray, h: float, f_rot: float, lo: float, hi: float, excl
     noise the loop leaves around the 1x, 2x, 3x lines and in the sub-synchronous band, which
     through the closed loop is not the white sensor noise above 3.5x (nan when the band holds
     no such line). The bins within 1.5 lines of a frequency of `exclude` (Hz) are left out too."""
-    X = np.fft.rfft(x - np.mean(x))
-    f = np.fft.rfftfreq(len(x), d=h)
-    df = f[1] - f[0] if len(f) > 1 else math.inf
-    sel = (f > lo * f_rot) & (f < hi * f_rot) & (f > 0) & _off_lines(f, df, f_rot, exclude)
-    if not np.any(sel):
-        return math.nan
-    p = (2.0 * np.abs(X[sel]) / len(x)) ** 2
-    return float(math.sqrt(np.median(p) / math.log(2)))
+    return Spectrum(x, h, f_rot, exclude).band_noise(lo, hi)
 
 
 def subsync_rms(x: np.ndarray, h: float, f_rot: float, below: float = SUBSYNC_BELOW) -> float:
@@ -466,14 +479,15 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
                     comp[(name, k)] = X
                     out[f"{p}_{k}x_amp_{unit}"] = abs(X) * scale
                     out[f"{p}_{k}x_phase_deg"] = math.degrees(np.angle(X))
-                amp, order = strongest_subsynchronous(x, h, f_rot, exclude=exclude)
+                spectrum = Spectrum(x, h, f_rot, exclude)
+                amp, order = spectrum.strongest_subsynchronous()
                 out[f"{p}_sub_amp_{unit}"] = amp * scale
                 out[f"{p}_sub_order"] = order
-                out[f"{p}_noise_{unit}"] = line_noise(x, h, f_rot, exclude=exclude) * scale
+                out[f"{p}_noise_{unit}"] = spectrum.line_noise() * scale
                 for k in HARMONICS:
-                    out[f"{p}_{k}x_noise_{unit}"] = band_noise(x, h, f_rot, k - 0.5, k + 0.5, exclude) * scale
-                out[f"{p}_sub_noise_{unit}"] = band_noise(x, h, f_rot, 0.0, SUBSYNC_BELOW, exclude) * scale
-                for key, v in _probe_features(x, harmonics["probes"], lines, h, f_rot, exclude).items():
+                    out[f"{p}_{k}x_noise_{unit}"] = spectrum.band_noise(k - 0.5, k + 0.5) * scale
+                out[f"{p}_sub_noise_{unit}"] = spectrum.band_noise(0.0, SUBSYNC_BELOW) * scale
+                for key, v in _probe_features(spectrum, harmonics["probes"], lines).items():
                     out[f"{p}_{key}_{unit}"] = v * scale
                 out[f"{p}_slope_{unit}_s"] = mean_slope(x, h, half) * scale if half > 0 else math.nan
             if ("Ys", 1) in comp and ("I", 1) in comp:
@@ -541,14 +555,15 @@ PROBE_NOISE_BAND = 0.25
 """The noise around a probe's line is taken over f_p +- this fraction of f_rot."""
 
 
-def _probe_features(x: np.ndarray, X: np.ndarray, lines, h: float, f_rot: float, exclude) -> dict:
+def _probe_features(spectrum: Spectrum, X: np.ndarray, lines) -> dict:
     """Per line of `lines` (`probe_lines`): `<stem>_amp`, its amplitude (nan if it cannot be
     fitted), and `<stem>_noise`, the noise per line around it (`band_noise` over
     f +- PROBE_NOISE_BAND f_rot, the line's own neighbourhood); in the signal's SI unit."""
     out = {}
+    f_rot = spectrum.f_rot
     for (stem, f), Xj in zip(lines, X):
         out[f"{stem}_amp"] = float(abs(Xj))
-        out[f"{stem}_noise"] = band_noise(x, h, f_rot, max(0.0, f / f_rot - PROBE_NOISE_BAND), f / f_rot + PROBE_NOISE_BAND, exclude)
+        out[f"{stem}_noise"] = spectrum.band_noise(max(0.0, f / f_rot - PROBE_NOISE_BAND), f / f_rot + PROBE_NOISE_BAND)
     return out
 
 
