@@ -1,7 +1,8 @@
 """The table of scripts/bench: reads the raw lines the benches wrote into out/bench/ (ours.txt from
 rotor-model/benches/ross_cases.rs, ross.txt from bench_ross.py, fmu.txt from
 tests/benches/fmu_suite.rs, fmpy.txt from bench_fmpy.py, profile.txt from bench_profile.py,
-analysis.txt from linear/benches/linear.rs and analysis_cosim.txt from the co-simulated map), prints
+analysis.txt from linear/benches/linear.rs, analysis_cosim.txt from the co-simulated map and
+diagnosis.txt from bench_diagnosis.py), prints
 one markdown table with a header (machine, versions, date, the machine's load over the run) and
 the checks, writes it to out/bench/table.md (and the README's speed table, whichever of its rows
 were measured, to out/bench/readme.md), and exits non-zero when a check fails (natural
@@ -334,6 +335,25 @@ def analysis_rows(table: Table, analysis, cosim) -> None:
                   f"{ms(o['min_s'])} - {ms(o['max_s'])}")
 
 
+def diagnosis_rows(table: Table, diagnosis) -> None:
+    """A diagnosis-database case as a campaign worker runs it, and the feature extraction of its
+    recording (bench_diagnosis.py); a machine's row without probes is the reference of its row
+    with them."""
+    names = {"test-stand": "test stand", "rsm": "RSM"}
+    for kind, what in (("case", "one database case (run-in state restored, {s:g} s simulated and recorded, features)"),
+                       ("features", "features of a recording ({samples} samples, {channels} channels)")):
+        for o in every(diagnosis, kind):
+            probes = int(o["probes"])
+            figure = (f"{names.get(o['machine'], o['machine'])}, {probes or 'no'} probe{'s' if probes != 1 else ''}: "
+                      + what.format(s=float(o.get("simulated_s", "nan")), samples=o.get("samples"), channels=o.get("channels")))
+            reference = ratio = ""
+            bare = find(diagnosis, kind, machine=o["machine"], probes="0") if probes else None
+            if bare:
+                reference = f"without probes: {ms(bare['median_s'])}"
+                ratio = f"{float(o['median_s']) / float(bare['median_s']):.2f}x"
+            table.row("diagnosis", figure, ms(o["median_s"]), reference, ratio, "", spread_s(o), load=(o,))
+
+
 def readme_table(ours, ross, fmu, fmpy, profile) -> list[str]:
     """The README's speed table (`scripts/bench readme` measures its rows): one figure per row with
     its spread, its instruction count, the peer and the target; a row timed on a busy machine is
@@ -400,7 +420,7 @@ def main(argv: list[str]) -> int:
     out, machine, version, ross_note, date, fmpy_version, load_note = argv
     out = Path(out)
     ours, ross, fmu, fmpy, profile = (parse(out / n) for n in ("ours.txt", "ross.txt", "fmu.txt", "fmpy.txt", "profile.txt"))
-    analysis, cosim_map = (parse(out / n) if (out / n).exists() else [] for n in ("analysis.txt", "analysis_cosim.txt"))
+    analysis, cosim_map, diagnosis = (parse(out / n) for n in ("analysis.txt", "analysis_cosim.txt", "diagnosis.txt"))
     ross_version = next((f"ROSS {r['ross']} (numpy {r['numpy']}, Python {r['python']})" for k, r in ross if k == "version"), None)
     lines = [f"machine: {machine}", f"ours:    {version}", f"ROSS:    {ross_version or ross_note}",
              f"FMPy:    {fmpy_version}", f"date:    {date}", f"load:    {load_note}", ""]
@@ -411,6 +431,7 @@ def main(argv: list[str]) -> int:
     overhead_rows(table, fmu, fmpy, profile)
     memory_rows(table, fmu)
     analysis_rows(table, analysis, cosim_map)
+    diagnosis_rows(table, diagnosis)
     profile_rows(table, profile)
     lines += table.lines()
     if table.busy:

@@ -470,7 +470,7 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
             comp = {}
             for name, x in sig.items():
                 unit, scale = SIGNALS[name]
-                harmonics = _harmonics(x[sel], phi, fit)
+                harmonics = _harmonics(x[sel], fit)
                 x = _without_probe_lines(x[sel], fit)
                 p = f"{b}.{ax}.{name}"
                 out[f"{p}_mean_{unit}"] = float(np.mean(x)) * scale
@@ -524,31 +524,41 @@ def extract(time: np.ndarray, channels: Mapping[str, np.ndarray], bearings: Mapp
     return out, w
 
 
-def _harmonics(x: np.ndarray, phi: np.ndarray, fit: "LineFit | None") -> dict:
-    """{k: X_k for the harmonics, "probes": the probe lines' amplitudes}: without probes (`fit`
-    None) the DFT lines of the whole revolutions (`harmonic`, exact); with probes every line fitted
-    together by `fit` (`_line_fit`)."""
-    if fit is None:
-        return {**{k: harmonic(x, phi, k) for k in HARMONICS}, "probes": np.zeros(0, complex)}
+class HarmonicLines:
+    """The harmonics of a window of whole revolutions without probes: the DFT lines
+    X_k = 2 mean(x e^{-i k phi}) (`harmonic`, exact), their carriers computed once per window."""
+
+    def __init__(self, phi: np.ndarray):
+        self.carriers = np.exp(-1j * np.outer(HARMONICS, np.asarray(phi, float))) * (2.0 / len(phi))
+
+    def amplitudes(self, x: np.ndarray) -> np.ndarray:
+        return self.carriers @ np.asarray(x, float)
+
+    def without_lines(self, x: np.ndarray, first: int) -> np.ndarray:
+        return np.array(x, float)
+
+
+def _harmonics(x: np.ndarray, fit: "LineFit | HarmonicLines") -> dict:
+    """{k: X_k for the harmonics, "probes": the probe lines' amplitudes} (`_line_fit`)."""
     X = fit.amplitudes(x)
     return {**{k: X[n] for n, k in enumerate(HARMONICS)}, "probes": X[len(HARMONICS):]}
 
 
-def _line_fit(phi: np.ndarray, t: np.ndarray, f_rot: float, lines) -> "LineFit | None":
-    """The window's fit of the harmonics (on k phi) and the probes' lines (on 2 pi f t), None
-    without probes."""
+def _line_fit(phi: np.ndarray, t: np.ndarray, f_rot: float, lines) -> "LineFit | HarmonicLines":
+    """The window's lines: without probes the harmonics' DFT lines (`HarmonicLines`); with probes
+    the harmonics (on k phi) and the probes' lines (on 2 pi f t) fitted together (`LineFit`)."""
     if not lines:
-        return None
+        return HarmonicLines(phi)
     phases = [k * phi for k in HARMONICS] + [2 * math.pi * f * t for _, f in lines]
     freqs = [k * f_rot for k in HARMONICS] + [f for _, f in lines]
     return LineFit(t, phases, freqs)
 
 
-def _without_probe_lines(x: np.ndarray, fit: "LineFit | None") -> np.ndarray:
+def _without_probe_lines(x: np.ndarray, fit: "LineFit | HarmonicLines") -> np.ndarray:
     """x less its fitted probe lines and sidebands: the mean, the slope, the sub-synchronous line
     and the noise of what the probes leave (a sine over a window that is not a whole number of its
     periods has a mean, and its DFT leaks into every bin)."""
-    return np.array(x, float) if fit is None else fit.without_lines(x, len(HARMONICS))
+    return fit.without_lines(x, len(HARMONICS))
 
 
 PROBE_NOISE_BAND = 0.25

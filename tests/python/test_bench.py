@@ -134,3 +134,25 @@ def test_every_overhead_row_has_its_instruction_count_the_rotor_step_the_remaind
     assert counts == {"both doSteps + get/set of one communication step": "16.9k", "get/set of one communication step": "2.0k",
                       "controller doStep": "0.7k", "rotor doStep (the remainder)": "14.2k"}, counts
     assert "Rust 2.822 us" in rows["test-stand: both doSteps + get/set of one communication step"][2]
+
+
+DIAGNOSIS = [
+    f"case machine=rsm probes=2 median_s=0.45 min_s=0.44 max_s=0.5 runs=5 simulated_s=1 {LOAD_IDLE}",
+    f"features machine=rsm probes=2 median_s=0.09 min_s=0.08 max_s=0.1 runs=5 samples=6000 channels=49 {LOAD_IDLE}",
+    f"case machine=rsm probes=0 median_s=0.3 min_s=0.29 max_s=0.31 runs=5 simulated_s=1 {LOAD_IDLE}",
+    f"features machine=rsm probes=0 median_s=0.06 min_s=0.05 max_s=0.07 runs=5 samples=6000 channels=49 {LOAD_IDLE}",
+]
+
+
+def test_diagnosis_rows_compare_each_machine_with_and_without_its_probes(tmp_path):
+    (tmp_path / "diagnosis.txt").write_text("\n".join(DIAGNOSIS) + "\n")
+    assert bench_table.main([str(tmp_path), "2 cores", "rotor-model 0.1.0", "unavailable: not run", "2026-12-24 16:00 UTC",
+                             "FMPy 0.3.32", "load average 0.1"]) == 0
+    rows = [line for line in (tmp_path / "table.md").read_text().splitlines() if line.startswith("| diagnosis |")]
+    assert len(rows) == 4
+    case = next(r for r in rows if r.startswith("| diagnosis | RSM, 2 probes: one database case (run-in state restored, 1 s simulated"))
+    assert "| 450 ms | 440 ms - 500 ms |" in case and "without probes: 300 ms | 1.50x |" in case
+    features = next(r for r in rows if "2 probes: features of a recording (6000 samples, 49 channels)" in r)
+    assert "| 90 ms |" in features and "without probes: 60 ms | 1.50x |" in features
+    bare = next(r for r in rows if r.startswith("| diagnosis | RSM, no probes: features"))
+    assert "without probes" not in bare
