@@ -10,14 +10,15 @@ per row:
 `case`: a branched case as the campaign runs it (tasks.run_case: the FMUs loaded, the run-in's
 FMU states restored, the case's `duration` simulated and recorded, its features extracted);
 `features`: the extraction alone, from that case's recording. Each row with the database's
-probes and without them (probes=0). Each figure is the median of five runs
-after a warm-up. (<load>: others=<cores> steal=<%> load1=<x>, machine_load.py.)
+probes and without them (probes=0). Each figure is the median of at least five runs, and of
+at least a second of them, after a warm-up. (<load>: others=<cores> steal=<%> load1=<x>, machine_load.py.)
 
     .venv/bin/python scripts/rotoramb/bench_diagnosis.py
 """
 
 from __future__ import annotations
 
+import math
 import statistics
 import sys
 import time
@@ -36,6 +37,8 @@ from rotoramb.scenarios.common import Machine  # noqa: E402
 SPECS = {"test-stand": ROOT / "examples/campaigns/test-stand-db.toml", "rsm": ROOT / "examples/campaigns/rsm-db.toml"}
 SPEED_RPM = 3300.0
 RUNS = 5
+MIN_WINDOW_S = 1.0
+"""The timed runs of a row last at least this long: its load reading then spans 100 clock ticks."""
 
 
 def healthy_case(spec_path: Path, with_probes: bool):
@@ -52,9 +55,12 @@ def healthy_case(spec_path: Path, with_probes: bool):
     return case, fmus, spec.machine.read_text(), feats.probes_of(parameters)
 
 
-def timed(action, runs: int = RUNS) -> tuple[list[float], str]:
-    """The wall times of `runs` calls after a warm-up, and the machine's load over them."""
+def timed(action) -> tuple[list[float], str]:
+    """The wall times of the calls after a warm-up, at least RUNS and at least MIN_WINDOW_S in
+    all (the load reading counts clock ticks of 10 ms), and the machine's load over them."""
+    t0 = time.perf_counter()
     action()
+    runs = max(RUNS, math.ceil(MIN_WINDOW_S / max(time.perf_counter() - t0, 1e-6)))
     start = Load()
     times = []
     for _ in range(runs):
