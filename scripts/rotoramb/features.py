@@ -38,10 +38,11 @@ With the controller's sine generators on (`Probe`, the FMU's `<b>.<ax>.probe.amp
 - `<s>_probe<n>_noise_<unit>`, `<s>_probe<n>_sb<k>m_noise_<unit>`, `..._sb<k>p_noise_<unit>`: the
   noise per line around each.
 All lines (1x, 2x, 3x, the probes' and their sidebands) are fitted together by least squares with
-a Hann taper, a constant and a trend (`LineFit`, built once per window), so none leaks into another; the fitted
-probe lines are taken out of the signal before its mean, slope, sub-synchronous line and noise
-are measured (and their bins left out of the last two), and the probes' sines (known: the
-generator's phase is locked to the time) are columns of the parity model.
+a Hann taper, a constant and a trend (`LineFit`, built once per window), so none leaks into
+another; the fitted probe lines are taken out of the signal before its mean, slope,
+sub-synchronous line and noise are measured (and their bins left out of the last two), and the
+probes' sines (known: the generator's phase is locked to the time) are columns of the parity
+model.
 
 Per axis, when the amplifiers' coil currents are recorded (`<b>.<ax>.plus.current`,
 `.minus.current`): `Icoil_plus_mean_A`, `Icoil_minus_mean_A`, each coil's mean current (of what the
