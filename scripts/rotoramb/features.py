@@ -116,6 +116,9 @@ TAPER_NOISE_POWER = 1.5
 to the rectangular window's: N sum w^2 / (sum w)^2 = 3/2."""
 SIDEBANDS = (1, 2)
 """The orders k of the probes' sidebands k f_rot +- f_p."""
+LINE_SPACING_RATE = max(HARMONICS) + max(SIDEBANDS)
+"""The fastest that the spacing of two fitted lines (`probe_line_clash`) changes with f_rot: a
+harmonic k f_rot against a sideband |k' f_rot -+ f_p| moves by k + k' per Hz of f_rot."""
 
 
 def probe_lines(probes, f_rot: float) -> list[tuple[str, float]]:

@@ -173,7 +173,11 @@ def _check_probes(path: Path, settings: Settings, speeds) -> None:
         return
     span = settings.duration - settings.settle
     lo, hi = min(speeds) * (1 - PROBE_SPEED_MARGIN), max(speeds) * (1 + PROBE_SPEED_MARGIN)
-    for rpm in np.linspace(lo, hi, 400):
+    # Two lines clash while their spacing is below 2 / span; it changes by at most
+    # LINE_SPACING_RATE per Hz of f_rot, so each clash spans at least 4 / (span x rate) Hz of f_rot
+    # and a step of a quarter of that lands in every one.
+    step_hz = 1.0 / (span * feats.LINE_SPACING_RATE)
+    for rpm in np.linspace(lo, hi, max(2, math.ceil((hi - lo) / 60.0 / step_hz) + 1)):
         clash = feats.probe_line_clash(probes, rpm / 60.0, span)
         if clash:
             raise SpecError(f"{path}: [signature.parameters]: the probes ({', '.join(f'{p.axis} at {p.frequency:g} Hz' for p in probes)}) "
