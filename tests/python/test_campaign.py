@@ -524,9 +524,9 @@ def test_probes_whose_lines_meet_in_the_speed_range_are_refused(tmp_path):
 
 def test_a_probe_clash_narrower_than_the_speed_grid_is_found(tmp_path):
     # A 500 Hz probe over 5400-6320 rpm (85.5-110.6 Hz with the 5% margin): its lines meet only at
-    # f_rot = 100 Hz, 3x against the sideband f_p - 2 f_rot, whose spacing changes by 5 per Hz of f_rot. Over a
-    # 20 s window they clash while within 0.1 Hz, i.e. for 0.04 Hz (2.4 rpm) of f_rot: the speeds
-    # checked must be finer than that, the window's resolution sets how fine.
+    # f_rot = 100 Hz, 3x against the sideband f_p - 2 f_rot, whose spacing changes by 5 per Hz of
+    # f_rot. Over a 20 s window they clash while within 0.1 Hz, i.e. for 0.04 Hz (2.4 rpm) of f_rot:
+    # the speeds checked must be finer than that, the window's resolution sets how fine.
     p = tmp_path / "narrow.toml"
     p.write_text(f'name = "p"\nmachine = "{ROOT / "examples" / "test-stand.toml"}"\n[signature]\nrun_in = 0.2\n'
                  'duration = 20.5\nsettle = 0.5\n[signature.parameters]\n"lower.z.probe.amplitude" = 0.1\n'
