@@ -5,6 +5,8 @@
 
 mod common;
 
+use std::ops::Range;
+
 use common::*;
 use fmi_slave::bytes::{ByteReader, ByteWriter};
 use fmi_slave::model_description::{Causality, VarType, Variability};
@@ -158,21 +160,27 @@ fn serialized_state_continues_bit_identically() {
     fmu.initialize().unwrap();
     let ys = vr(&fmu, "top.z.Ys");
     let out = vr(&fmu, "top.z.Icc_plus");
-    let drive = |fmu: &mut AmbFmu, from: usize, to: usize| -> Vec<u64> {
-        (from..to)
-            .map(|n| {
-                let t = n as f64 * T2;
-                fmu.set_real(ys, signal(t)).unwrap();
-                fmu.step(t, T2);
-                fmu.get_real(out).unwrap().to_bits()
-            })
-            .collect()
+    let drive = |fmu: &mut AmbFmu, steps: Range<usize>| {
+        output_bits(fmu, out, steps, |fmu, t| fmu.set_real(ys, signal(t)).unwrap())
     };
-    drive(&mut fmu, 0, 200);
+    drive(&mut fmu, 0..200);
     let bytes = serialized(&fmu);
-    let reference = drive(&mut fmu, 200, 600);
+    let reference = drive(&mut fmu, 200..600);
     let mut other = restored(&bytes);
-    assert_eq!(drive(&mut other, 200, 600), reference);
+    assert_eq!(drive(&mut other, 200..600), reference);
+}
+
+/// The bits of output `out` after each communication step n T2 of `steps`, `before(fmu, t)` setting
+/// the inputs of the step at t.
+fn output_bits(fmu: &mut AmbFmu, out: u32, steps: Range<usize>, mut before: impl FnMut(&mut AmbFmu, f64)) -> Vec<u64> {
+    steps
+        .map(|n| {
+            let t = n as f64 * T2;
+            before(fmu, t);
+            fmu.step(t, T2);
+            fmu.get_real(out).unwrap().to_bits()
+        })
+        .collect()
 }
 
 /// The FMU's state as the bytes fmi2SerializeFMUstate hands out.
@@ -249,18 +257,10 @@ fn a_serialized_state_keeps_the_probe_and_its_phase() {
     let (amp, freq, out) = (vr(&fmu, "axial.x.probe.amplitude"), vr(&fmu, "axial.x.probe.frequency"), vr(&fmu, "axial.x.I_star"));
     fmu.set_real(amp, 0.1).unwrap();
     fmu.set_real(freq, 333.0).unwrap();
-    let drive = |fmu: &mut AmbFmu, from: usize, to: usize| -> Vec<u64> {
-        (from..to)
-            .map(|n| {
-                fmu.step(n as f64 * T2, T2);
-                fmu.get_real(out).unwrap().to_bits()
-            })
-            .collect()
-    };
-    drive(&mut fmu, 0, 100);
+    output_bits(&mut fmu, out, 0..100, |_, _| {});
     let bytes = serialized(&fmu);
-    let reference = drive(&mut fmu, 100, 300);
+    let reference = output_bits(&mut fmu, out, 100..300, |_, _| {});
     let mut other = restored(&bytes);
     assert_eq!((other.get_real(amp).unwrap(), other.get_real(freq).unwrap()), (0.1, 333.0));
-    assert_eq!(drive(&mut other, 100, 300), reference);
+    assert_eq!(output_bits(&mut other, out, 100..300, |_, _| {}), reference);
 }
