@@ -42,7 +42,8 @@ MIN_WINDOW_S = 1.0
 
 
 def healthy_case(spec_path: Path, with_probes: bool):
-    """The spec's healthy case at SPEED_RPM without side load, its FMUs and machine text."""
+    """The spec's healthy case at SPEED_RPM without side load, its FMUs, its machine file and the
+    probes."""
     spec = load_spec(spec_path)
     parameters = dict(spec.settings.parameters)
     if not with_probes:
@@ -52,7 +53,7 @@ def healthy_case(spec_path: Path, with_probes: bool):
     fm = fmu_build.export_fmus(spec.machine)
     fmus = (fm.rotor, fm.amb)
     case = expand(spec, fmus).cases[0]
-    return case, fmus, spec.machine.read_text(), feats.probes_of(parameters)
+    return case, fmus, spec.machine, feats.probes_of(parameters)
 
 
 def timed(action) -> tuple[list[float], str]:
@@ -77,13 +78,14 @@ def stats(times: list[float]) -> str:
 def main() -> int:
     for machine, spec_path in SPECS.items():
         for with_probes in (True, False):
-            case, fmus, machine_text, probes = healthy_case(spec_path, with_probes)
+            case, fmus, machine_file, probes = healthy_case(spec_path, with_probes)
+            machine_text = machine_file.read_text()
             start = tasks.run_in(case.group, fmus)
             times, load = timed(lambda: tasks.run_case(case, start, fmus, machine_text))
             print(f"case machine={machine} probes={len(probes)} {stats(times)} simulated_s={case.n_case * case.group.step:g} {load}", flush=True)
             recording = tasks.run_case(case, start, fmus, machine_text, keep_recording=True)["recording"]
             t = recording.pop("time")
-            retainers = feats.nearest_retainers(Machine(load_spec(spec_path).machine))
+            retainers = feats.nearest_retainers(Machine(machine_file))
             times, load = timed(lambda: feats.extract(t, recording, retainers, probes))
             print(f"features machine={machine} probes={len(probes)} {stats(times)} samples={len(t)} channels={len(recording)} {load}",
                   flush=True)
